@@ -1,0 +1,1 @@
+footscan_add_library(NAME capture DEPS footscan::drivers)

@@ -1,0 +1,28 @@
+# Every third-party dependency, found once here (all from Debian 12 packages; see
+# tools/install-deps.sh). Nothing is downloaded at configure or build time.
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenMesh REQUIRED)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d aruco)
+find_package(Ceres 2.1 REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
+
+# OpenMesh's Debian config exports plain library names; wrap them in one target.
+if(NOT TARGET footscan_openmesh)
+  add_library(footscan_openmesh INTERFACE)
+  target_include_directories(footscan_openmesh INTERFACE ${OPENMESH_INCLUDE_DIRS})
+  target_link_libraries(footscan_openmesh INTERFACE ${OPENMESH_LIBRARIES})
+  target_compile_definitions(footscan_openmesh INTERFACE _USE_MATH_DEFINES)
+endif()

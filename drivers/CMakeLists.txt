@@ -1,0 +1,2 @@
+footscan_add_library(NAME drivers
+  DEPS footscan::core PkgConfig::ARAVIS PkgConfig::LIBUSB)
