@@ -17,12 +17,11 @@ find_package(benchmark REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
-pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
+pkg_check_modules(UMOCKDEV REQUIRED IMPORTED_TARGET umockdev-1.0)
 
-# OpenMesh's Debian config exports plain library names; wrap them in one target.
+# OpenMesh's Debian config imports OpenMeshCore and OpenMeshTools; wrap them in one target.
 if(NOT TARGET footscan_openmesh)
   add_library(footscan_openmesh INTERFACE)
-  target_include_directories(footscan_openmesh INTERFACE ${OPENMESH_INCLUDE_DIRS})
-  target_link_libraries(footscan_openmesh INTERFACE ${OPENMESH_LIBRARIES})
+  target_link_libraries(footscan_openmesh INTERFACE OpenMeshCore OpenMeshTools)
   target_compile_definitions(footscan_openmesh INTERFACE _USE_MATH_DEFINES)
 endif()

@@ -1,5 +1,6 @@
 #include "core/mesh.h"
 
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 
 #include <vector>
