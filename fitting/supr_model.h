@@ -34,4 +34,15 @@ struct SuprModel {
   int num_faces() const { return static_cast<int>(faces.rows()); }
 };
 
+// The rotation world_from_model that maps the model frame (x across, y up, z forward, heel to
+// toe) to the world frame (x heel to toe, y = z x x, z up): model z -> world x, model x ->
+// world y, model y -> world z. The fitting and sim code add the placement on the glass.
+inline Eigen::Matrix3d WorldFromModelRotation() {
+  Eigen::Matrix3d rotation;
+  rotation << 0, 0, 1,  //
+      1, 0, 0,          //
+      0, 1, 0;
+  return rotation;
+}
+
 }  // namespace footscan
