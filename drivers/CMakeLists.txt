@@ -1,2 +1,3 @@
 footscan_add_library(NAME drivers
+  TEST_DEPS PkgConfig::UMOCKDEV
   DEPS footscan::core PkgConfig::ARAVIS PkgConfig::LIBUSB)
