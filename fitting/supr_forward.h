@@ -66,13 +66,14 @@ void SuprJointRotation(const T* theta, T* rotation, T* features) {
   const T angle = sqrt(x * x + y * y + z * z);
   const T nx = theta[0] / angle, ny = theta[1] / angle, nz = theta[2] / angle;
   const T s = sin(angle / T(2.0)), c = cos(angle / T(2.0));
-  const T qw = c, qx = s * nx, qy = s * ny, qz = s * nz;
-  features[0] = qx;
-  features[1] = qy;
-  features[2] = qz;
+  features[0] = s * nx;
+  features[1] = s * ny;
+  features[2] = s * nz;
   features[3] = c - T(1.0);
-  // Rotation matrix of the quaternion (w, x, y, z); unit since |n| = |theta| / angle ~ 1, as
-  // in the reference, which converts the same possibly not exactly unit quaternion.
+  // |n| = |theta| / angle differs from 1 by about 1e-8; like the reference (quat2mat), the
+  // rotation is that of the normalized quaternion (c, s n).
+  const T norm = sqrt(c * c + s * s * (nx * nx + ny * ny + nz * nz));
+  const T qw = c / norm, qx = s * nx / norm, qy = s * ny / norm, qz = s * nz / norm;
   rotation[0] = T(1.0) - T(2.0) * (qy * qy + qz * qz);
   rotation[1] = T(2.0) * (qx * qy - qz * qw);
   rotation[2] = T(2.0) * (qx * qz + qy * qw);
@@ -107,7 +108,11 @@ struct SuprWorkspace {
   Eigen::VectorXd features;                          // 4J quaternion features
   std::vector<Eigen::Matrix3d> rotations;            // J local rotations
   std::vector<Eigen::Matrix<double, 3, 4>> skinning;  // J matrices A_i (step 7)
-  Eigen::VectorXd cached_betas;                      // betas of the cached v_shaped
+  // The shape cache: v_shaped (3V) and the rest joints (3J) of cached_betas.
+  Eigen::VectorXd v_shaped;
+  Eigen::VectorXd rest_joints;
+  Eigen::VectorXd cached_betas;
+  int cached_num_betas = -1;
   bool shape_valid = false;
 };
 
@@ -140,7 +145,7 @@ class SuprEvaluator {
   const SuprEvaluatorStats& stats() const { return stats_; }
 
  private:
-  void ComputeShape(const Eigen::VectorXd& betas, SuprOutput& output) const;
+  void ComputeShape(const Eigen::VectorXd& betas, SuprWorkspace& workspace) const;
   void CheckParams(const SuprParams& params) const;
 
   SuprEvaluatorOptions options_;
