@@ -1,0 +1,133 @@
+// Append-only writer of one camera's frame records into segment files
+// (segments/cam<id>-<n>.fsseg, docs/formats-session.md). Space is reserved ahead with
+// fallocate, records are written with O_DIRECT from 4096-aligned buffers when the file system
+// allows it (one copy per frame: the caller fills a RecordBuffer's payload, the writer adds
+// the header in front), and the file is fdatasync'ed every sync_interval_s.
+//
+// Durability: durable_frames() counts the frames covered by a successful fdatasync. A failed
+// fdatasync is fatal for the stream: the frames written since the last good sync are dropped
+// from the index (never reported as recorded) and every later call returns the failure.
+// Disk full (ENOSPC) returns kResourceExhausted and also stops the stream; what was written
+// before stays valid. One thread writes; the counters may be read from any thread.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "capture/frame_record.h"
+#include "core/status.h"
+
+namespace footscan {
+
+struct SegmentWriterOptions {
+  bool direct_io = true;                      // O_DIRECT if the file system supports it
+  uint64_t segment_max_bytes = 4ull << 30;    // start a new segment past this size (> 8 KiB)
+  uint64_t preallocate_bytes = 256ull << 20;  // fallocate ahead in chunks of this size (>= 0)
+  double sync_interval_s = 0.5;               // fdatasync period (>= 0; 0 = every frame)
+
+  Status Check() const;
+};
+
+// A 4096-aligned buffer holding one record: header space, payload, padding. Reused per frame.
+class RecordBuffer {
+ public:
+  explicit RecordBuffer(uint64_t payload_capacity);
+  RecordBuffer(RecordBuffer&&) noexcept = default;
+  RecordBuffer& operator=(RecordBuffer&&) noexcept = default;
+
+  uint8_t* payload() { return data_.get() + kRecordHeaderSize; }
+  const uint8_t* payload() const { return data_.get() + kRecordHeaderSize; }
+  uint64_t payload_capacity() const { return payload_capacity_; }
+  uint8_t* data() { return data_.get(); }
+
+ private:
+  struct Free {
+    void operator()(uint8_t* p) const;
+  };
+  std::unique_ptr<uint8_t, Free> data_;
+  uint64_t payload_capacity_ = 0;
+};
+
+// Where a written frame is: the index entry kept in memory until the session is finalized.
+struct FrameLocation {
+  RecordMeta meta;
+  uint32_t segment = 0;  // segment number of the camera
+  uint64_t offset = 0;   // byte offset of the record in that segment
+};
+
+struct SegmentInfo {
+  std::string file;  // relative to the session folder
+  uint32_t number = 0;
+  uint64_t frames = 0;
+  uint64_t bytes = 0;  // file size after closing
+};
+
+class SegmentWriter {
+ public:
+  // Creates <session>/segments/ if needed and opens segment 0 of the camera.
+  static Expected<std::unique_ptr<SegmentWriter>> Open(const std::filesystem::path& session,
+                                                       camera_id_t camera_id,
+                                                       std::string camera_name,
+                                                       const SegmentWriterOptions& options);
+  ~SegmentWriter();
+  SegmentWriter(const SegmentWriter&) = delete;
+  SegmentWriter& operator=(const SegmentWriter&) = delete;
+
+  // Writes the record whose payload the caller put in `buffer` (meta.payload_size bytes);
+  // fills in the payload CRC and the header. `meta.camera_id` must be this writer's camera.
+  Status Write(const RecordMeta& meta, RecordBuffer& buffer);
+  // Copies `payload` into an internal buffer and writes it (tests, simple callers).
+  Status Append(const RecordMeta& meta, std::span<const uint8_t> payload);
+  // fdatasync now; advances durable_frames().
+  Status Sync();
+  // Syncs, trims the reserved tail and closes. Idempotent. Returns the stream's failure if any.
+  Status Close();
+
+  camera_id_t camera_id() const { return camera_id_; }
+  const std::vector<FrameLocation>& frames() const { return frames_; }
+  std::vector<SegmentInfo> segments() const { return segments_; }
+  uint64_t frames_written() const { return frames_written_.load(); }
+  uint64_t durable_frames() const { return durable_frames_.load(); }
+  uint64_t bytes_written() const { return bytes_written_.load(); }
+  const Status& failure() const { return failure_; }
+  // Whether the current segment was opened with O_DIRECT.
+  bool direct_io_active() const { return direct_active_; }
+
+ private:
+  SegmentWriter(std::filesystem::path session, camera_id_t camera_id, std::string camera_name,
+                SegmentWriterOptions options);
+  Status OpenSegment(uint32_t number);
+  Status CloseSegment();
+  Status Reserve(uint64_t end);
+  Status WriteAt(const uint8_t* data, uint64_t size, uint64_t offset);
+  Status Fail(Status status);
+
+  std::filesystem::path session_;
+  camera_id_t camera_id_;
+  std::string camera_name_;
+  SegmentWriterOptions options_;
+  int fd_ = -1;
+  bool direct_active_ = false;
+  uint64_t offset_ = 0;     // end of the last complete record in the current segment
+  uint64_t allocated_ = 0;  // bytes reserved by fallocate in the current segment
+  int64_t last_sync_ns_ = 0;
+  std::vector<FrameLocation> frames_;
+  std::vector<SegmentInfo> segments_;
+  std::unique_ptr<RecordBuffer> scratch_;
+  std::atomic<uint64_t> frames_written_{0};
+  std::atomic<uint64_t> durable_frames_{0};
+  std::atomic<uint64_t> bytes_written_{0};
+  Status failure_;
+  bool sync_failed_ = false;
+  bool closed_ = false;
+};
+
+// "segments/cam003-0001.fsseg"
+std::string SegmentFileName(camera_id_t camera_id, uint32_t segment_number);
+
+}  // namespace footscan
