@@ -36,7 +36,8 @@ Frame TriggerBoxModel::Handle(const Frame& command, uint64_t now_ns) {
   const uint16_t seq = command.sequence;
   const auto type = static_cast<uint8_t>(command.type);
   const bool no_payload_command = command.type != MessageType::kSetRate &&
-                                  command.type != MessageType::kSetPulseWidth;
+                                  command.type != MessageType::kSetPulseWidth &&
+                                  command.type != MessageType::kSetPulseCount;
   if (type >= 0x80) return MakeNak(seq, type, NakCode::kUnknownMessage);  // a reply type
   if (no_payload_command && !command.payload.empty()) {
     return MakeNak(seq, type, NakCode::kBadLength);
@@ -48,8 +49,11 @@ Frame TriggerBoxModel::Handle(const Frame& command, uint64_t now_ns) {
       return HandleSetValue(command, period_ns_, info_.min_period_ns, info_.max_period_ns);
     case MessageType::kSetPulseWidth:
       return HandleSetValue(command, width_ns_, info_.min_width_ns, period_ns_ / 2);
+    case MessageType::kSetPulseCount:
+      return HandleSetValue(command, pulse_count_, 0, UINT32_MAX);
     case MessageType::kArm:
       if (state_ != BoxState::kIdle) return MakeNak(seq, type, NakCode::kWrongState);
+      if (width_ns_ > period_ns_ / 2) return MakeNak(seq, type, NakCode::kOutOfRange);
       state_ = BoxState::kArmed;
       pulses_emitted_ = 0;
       reports_dropped_ = 0;
@@ -83,7 +87,11 @@ Frame TriggerBoxModel::HandleSetValue(const Frame& command, uint32_t& target, ui
 
 void TriggerBoxModel::Advance(uint64_t now_ns) {
   if (state_ != BoxState::kRunning || now_ns < start_time_ns_) return;
-  const uint64_t due = (now_ns - start_time_ns_) / period_ns_ + 1;
+  uint64_t due = (now_ns - start_time_ns_) / period_ns_ + 1;
+  if (pulse_count_ != 0 && due >= pulse_count_) {
+    due = pulse_count_;
+    state_ = BoxState::kIdle;  // the last pulse of the programmed count fired
+  }
   for (; pulses_emitted_ < due; ++pulses_emitted_) {
     if (reports_.size() >= kReportQueueSize) {
       ++reports_dropped_;
@@ -114,6 +122,7 @@ BoxStatus TriggerBoxModel::StatusAt(uint64_t now_ns) {
   status.state = state_;
   status.period_ns = period_ns_;
   status.width_ns = width_ns_;
+  status.pulse_count = pulse_count_;
   status.pulses_emitted = pulses_emitted_;
   status.device_time_ns = now_ns;
   status.reports_dropped = reports_dropped_;

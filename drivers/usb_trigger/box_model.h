@@ -6,7 +6,8 @@
 //        ARM             START
 //   idle -----> armed ---------> running
 //    ^  <-----------------------'  |
-//    '---------- STOP -------------'
+//    '---- STOP, or the last of ----'
+//          SET_PULSE_COUNT pulses
 //
 // Time is passed in explicitly (nanoseconds of the box clock), so the model is deterministic.
 #pragma once
@@ -53,6 +54,7 @@ class TriggerBoxModel {
   BoxState state_ = BoxState::kIdle;
   uint32_t period_ns_ = kDefaultPeriodNs;
   uint32_t width_ns_ = kDefaultWidthNs;
+  uint32_t pulse_count_ = 0;  // 0 = until STOP
   uint64_t start_time_ns_ = 0;
   uint64_t pulses_emitted_ = 0;
   uint32_t reports_dropped_ = 0;

@@ -8,7 +8,7 @@ namespace footscan::usb_trigger {
 namespace {
 
 constexpr size_t kInfoPayloadSize = 31;
-constexpr size_t kStatusPayloadSize = 29;
+constexpr size_t kStatusPayloadSize = 33;
 constexpr size_t kPulsePayloadSize = 16;
 constexpr size_t kSerialSize = 16;
 
@@ -87,6 +87,7 @@ std::string MessageTypeName(uint8_t type) {
     case MessageType::kStart: return "START";
     case MessageType::kStop: return "STOP";
     case MessageType::kGetStatus: return "GET_STATUS";
+    case MessageType::kSetPulseCount: return "SET_PULSE_COUNT";
     case MessageType::kAck: return "ACK";
     case MessageType::kInfo: return "INFO";
     case MessageType::kStatus: return "STATUS";
@@ -216,6 +217,12 @@ Frame MakeSetPulseWidth(uint16_t sequence, uint32_t width_ns) {
   return frame;
 }
 
+Frame MakeSetPulseCount(uint16_t sequence, uint32_t count) {
+  Frame frame = MakeFrame(MessageType::kSetPulseCount, sequence);
+  Writer(frame.payload).U32(count);
+  return frame;
+}
+
 Frame MakeAck(uint16_t sequence, MessageType acknowledged) {
   Frame frame = MakeFrame(MessageType::kAck, sequence);
   frame.payload.push_back(static_cast<uint8_t>(acknowledged));
@@ -248,6 +255,7 @@ Frame MakeStatus(uint16_t sequence, const BoxStatus& status) {
   w.U8(static_cast<uint8_t>(status.state));
   w.U32(status.period_ns);
   w.U32(status.width_ns);
+  w.U32(status.pulse_count);
   w.U64(status.pulses_emitted);
   w.U64(status.device_time_ns);
   w.U32(status.reports_dropped);
@@ -313,6 +321,7 @@ Expected<BoxStatus> DecodeStatus(const Frame& frame) {
   status.state = static_cast<BoxState>(state);
   status.period_ns = r.U32();
   status.width_ns = r.U32();
+  status.pulse_count = r.U32();
   status.pulses_emitted = r.U64();
   status.device_time_ns = r.U64();
   status.reports_dropped = r.U32();

@@ -52,6 +52,7 @@ enum class MessageType : uint8_t {
   kStart = 0x05,          // no payload; armed -> running; reply kAck
   kStop = 0x06,           // no payload; running/armed -> idle; reply kAck
   kGetStatus = 0x07,      // no payload; reply kStatus
+  kSetPulseCount = 0x08,  // u32 pulses per START, 0 = until STOP; reply kAck
   // box -> host
   kAck = 0x80,          // u8 acknowledged type
   kInfo = 0x81,         // see BoxInfo
@@ -100,6 +101,7 @@ struct BoxStatus {
   BoxState state = BoxState::kIdle;
   uint32_t period_ns = 0;        // current pulse period
   uint32_t width_ns = 0;         // current pulse width
+  uint32_t pulse_count = 0;      // pulses per START (0 = until STOP)
   uint64_t pulses_emitted = 0;   // since the last ARM
   uint64_t device_time_ns = 0;   // the box clock (since power-on) when the status was built
   uint32_t reports_dropped = 0;  // pulse reports lost because the host did not read them
@@ -129,13 +131,15 @@ Expected<Frame> DecodeFrame(std::span<const uint8_t> bytes);
 Frame MakeCommand(MessageType type, uint16_t sequence);
 Frame MakeSetRate(uint16_t sequence, uint32_t period_ns);
 Frame MakeSetPulseWidth(uint16_t sequence, uint32_t width_ns);
+Frame MakeSetPulseCount(uint16_t sequence, uint32_t count);
 Frame MakeAck(uint16_t sequence, MessageType acknowledged);
 Frame MakeNak(uint16_t sequence, uint8_t rejected_type, NakCode code);
 Frame MakeInfo(uint16_t sequence, const BoxInfo& info);
 Frame MakeStatus(uint16_t sequence, const BoxStatus& status);
 Frame MakePulseReport(const PulseReport& report);
 
-Expected<uint32_t> DecodeU32Payload(const Frame& frame);  // kSetRate, kSetPulseWidth
+// kSetRate, kSetPulseWidth, kSetPulseCount
+Expected<uint32_t> DecodeU32Payload(const Frame& frame);
 Expected<MessageType> DecodeAck(const Frame& frame);
 struct Nak {
   uint8_t rejected_type = 0;

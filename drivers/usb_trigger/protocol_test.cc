@@ -40,7 +40,7 @@ TEST(FrameTest, LayoutIsAsDocumented) {
 
 TEST(FrameTest, EveryMessageRoundTrips) {
   BoxInfo info{0x0103, 1'000'000, 1'000'000'000, 10'000, 16, "FSTB-000123"};
-  BoxStatus status{BoxState::kRunning, 16'666'667, 1'000'000, 12345, 987654321012ull, 7};
+  BoxStatus status{BoxState::kRunning, 16'666'667, 1'000'000, 500, 12345, 987654321012ull, 7};
   PulseReport pulse{0x1122334455667788ull, 0x0102030405060708ull};
 
   Expected<Frame> f = DecodeFrame(Encode(MakeInfo(9, info)));
@@ -60,6 +60,7 @@ TEST(FrameTest, EveryMessageRoundTrips) {
   EXPECT_EQ(status2->state, BoxState::kRunning);
   EXPECT_EQ(status2->period_ns, 16'666'667u);
   EXPECT_EQ(status2->width_ns, 1'000'000u);
+  EXPECT_EQ(status2->pulse_count, 500u);
   EXPECT_EQ(status2->pulses_emitted, 12345u);
   EXPECT_EQ(status2->device_time_ns, 987654321012ull);
   EXPECT_EQ(status2->reports_dropped, 7u);
@@ -120,7 +121,7 @@ TEST(FrameTest, MalformedFramesGiveClearErrors) {
   short_status.payload = {1, 2, 3};
   auto status = DecodeStatus(*DecodeFrame(Encode(short_status)));
   ASSERT_FALSE(status);
-  EXPECT_NE(status.status().message().find("payload of 3 bytes, expected 29"), std::string::npos);
+  EXPECT_NE(status.status().message().find("payload of 3 bytes, expected 33"), std::string::npos);
 
   Frame too_big = MakeCommand(MessageType::kStatus, 1);
   too_big.payload.resize(kMaxPayload + 1);
@@ -208,9 +209,25 @@ TEST(BoxModelTest, RejectsOutOfRangeValuesAndMalformedCommands) {
   EXPECT_EQ(nak_code({0x46, 0x53}), uint8_t(NakCode::kBadLength));
 }
 
+TEST(BoxModelTest, StopsByItselfAfterThePulseCount) {
+  TriggerBoxModel box(BoxInfo{0x0100, 1'000'000, 1'000'000'000, 10'000, 8, "EMU"});
+  box.HandleCommand(Encode(MakeSetRate(1, 2'000'000)), 0);
+  box.HandleCommand(Encode(MakeSetPulseCount(2, 3)), 0);
+  box.HandleCommand(Encode(MakeCommand(MessageType::kArm, 3)), 0);
+  box.HandleCommand(Encode(MakeCommand(MessageType::kStart, 4)), 10'000'000);
+  std::vector<PulseReport> pulses = box.TakePulseReports(50'000'000, 100);
+  ASSERT_EQ(pulses.size(), 3u);
+  EXPECT_EQ(pulses.back().device_time_ns, 14'000'000u);
+  BoxStatus status = box.StatusAt(50'000'000);
+  EXPECT_EQ(status.state, BoxState::kIdle);
+  EXPECT_EQ(status.pulses_emitted, 3u);
+  EXPECT_EQ(status.pulse_count, 3u);
+}
+
 TEST(BoxModelTest, CountsReportsDroppedWhenTheHostDoesNotRead) {
   TriggerBoxModel box(BoxInfo{0x0100, 1'000'000, 1'000'000'000, 10'000, 8, "EMU"});
   box.HandleCommand(Encode(MakeSetRate(1, 1'000'000)), 0);
+  box.HandleCommand(Encode(MakeSetPulseWidth(5, 100'000)), 0);
   box.HandleCommand(Encode(MakeCommand(MessageType::kArm, 2)), 0);
   box.HandleCommand(Encode(MakeCommand(MessageType::kStart, 3)), 0);
   // 100 pulses fall due (t = 0..99 ms) with room for 64 queued reports.
