@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <initializer_list>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -199,6 +200,7 @@ class Camera {
   std::condition_variable frame_ready_;
   std::deque<Frame> queue_;
   CameraStatistics stats_;
+  frame_id_t next_sequence_ = 0;
   Status disconnect_reason_;
 };
 
