@@ -254,10 +254,11 @@ int64_t CheckedElementCount(const NpyHeader& header, int element_size, uint64_t 
     count *= d;
   }
   if (count < 0 || static_cast<uint64_t>(count) * element_size != data_bytes) {
-    std::string shape;
-    for (int64_t d : header.shape) shape += fmt::format("{},", d);
+    NpyArray shape_only;
+    shape_only.shape = header.shape;
+    const std::string shape = shape_only.ShapeString();
     throw ParseError(file, field,
-                     fmt::format("byte offset {}: shape ({}) of '{}' needs {} bytes of data, the "
+                     fmt::format("byte offset {}: shape {} of '{}' needs {} bytes of data, the "
                                  "member holds {}",
                                  data_offset, shape, header.descr,
                                  count < 0 ? std::string("more than 2^63")
