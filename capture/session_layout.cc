@@ -45,6 +45,7 @@ Status WriteSessionDescription(const std::filesystem::path& session,
       {"format", "footscan-session"},
       {"version", kSessionFormatVersion},
       {"start_ns", description.start_ns},
+      {"start_monotonic_ns", description.start_monotonic_ns},
       {"cameras", cameras},
       {"grouping",
        {{"mode", GroupingModeName(description.grouping.mode)},
@@ -59,7 +60,8 @@ Expected<SessionDescription> ReadSessionDescription(const std::filesystem::path&
     const std::filesystem::path path = session / kSessionFile;
     const nlohmann::json doc = ReadJsonFile(path);
     JsonReader root(doc, path.string());
-    root.ExpectOnlyKeys({"format", "version", "start_ns", "cameras", "grouping"});
+    root.ExpectOnlyKeys(
+        {"format", "version", "start_ns", "start_monotonic_ns", "cameras", "grouping"});
     if (root.Get<std::string>("format") != "footscan-session") {
       root.Fail("format", "expected \"footscan-session\"");
     }
@@ -67,6 +69,7 @@ Expected<SessionDescription> ReadSessionDescription(const std::filesystem::path&
       root.Fail("version", fmt::format("expected {}", kSessionFormatVersion));
     }
     description.start_ns = root.Get<int64_t>("start_ns");
+    description.start_monotonic_ns = root.Get<int64_t>("start_monotonic_ns");
     for (const JsonReader& c : root.Array("cameras")) {
       c.ExpectOnlyKeys({"id", "name", "uri", "role"});
       description.cameras.push_back({c.Get<camera_id_t>("id"), c.Get<std::string>("name"),

@@ -36,7 +36,8 @@ struct SessionCamera {
 };
 
 struct SessionDescription {
-  int64_t start_ns = 0;  // CLOCK_REALTIME when recording started
+  int64_t start_ns = 0;            // CLOCK_REALTIME when recording started
+  int64_t start_monotonic_ns = 0;  // CLOCK_MONOTONIC at the same instant (frame host times)
   std::vector<SessionCamera> cameras;
   FramesetGrouping grouping;
 };
