@@ -153,7 +153,7 @@ FaceMatrix FacesFromArray(const NpyArray& f, int64_t nv, const std::string& file
 // J_regressor as (3J, 3V+1); a (J, V) SMPL-style regressor is expanded per axis with a zero
 // bias column.
 Eigen::MatrixXd ReadRegressor(const ModelFileReader& reader, int64_t nv, int64_t nj) {
-  NpyArray array = reader.Read("J_regressor");
+  NpyArray array = reader.Has("J_regressor") ? reader.Read("J_regressor") : NpyArray();
   if (array.shape.size() == 2 && array.shape[0] == nj && array.shape[1] == nv &&
       NpyDtypeIsFloat(array.dtype)) {
     const Eigen::MatrixXd small = ToMatrix(array, nj, nv, reader.file(), "J_regressor");
