@@ -108,12 +108,21 @@ class EmulatedTriggerBox {
     std::lock_guard lock(mutex_);
     return commands_received_;
   }
-  // Unplugs the box: the testbed device disappears (a udev "remove" event) and every URB
-  // fails with ENODEV, as usbdevfs does after a disconnect.
+  // Unplugs the box: the testbed device disappears (a udev "remove" event); as usbdevfs does
+  // after a disconnect, pending URBs complete with -ESHUTDOWN and every later call fails
+  // with ENODEV.
   void Unplug() {
     {
       std::lock_guard lock(mutex_);
       unplugged_ = true;
+      // usbdevfs kills every pending URB with -ESHUTDOWN; they stay reapable.
+      for (std::deque<PendingUrb>* queue : {&reply_urbs_, &pulse_urbs_}) {
+        for (PendingUrb& urb : *queue) {
+          SetResult(urb, -ESHUTDOWN, 0);
+          done_.push_back(urb);
+        }
+        queue->clear();
+      }
     }
     const std::string syspath = "/sys/devices/pci0000:00/0000:00:14.0/usb1/1-4";
     umockdev_testbed_uevent(testbed_, syspath.c_str(), "remove");
@@ -142,7 +151,10 @@ class EmulatedTriggerBox {
     const gulong request = umockdev_ioctl_client_get_request(client);
     UMockdevIoctlData* arg = umockdev_ioctl_client_get_arg(client);
     std::lock_guard lock(mutex_);
-    if (unplugged_) return umockdev_ioctl_client_complete(client, -1, ENODEV);
+    const bool reap = request == USBDEVFS_REAPURB || request == USBDEVFS_REAPURBNDELAY;
+    if (unplugged_ && !(reap && !done_.empty())) {
+      return umockdev_ioctl_client_complete(client, -1, ENODEV);
+    }
     switch (request) {
       case USBDEVFS_GET_CAPABILITIES: {
         UMockdevIoctlData* caps = umockdev_ioctl_data_resolve(arg, 0, sizeof(uint32_t), nullptr);
