@@ -42,17 +42,19 @@ SuprEvaluator::SuprEvaluator(const SuprModel& model, const SuprEvaluatorOptions&
   joints_template_ = regressor_v * v_template_ + model.j_regressor.col(3 * nv);
   joints_shapedirs_ = regressor_v * shapedirs_;
 
-  // posedirs per vertex: the features that move it, with their 3-vectors.
+  // posedirs per vertex and joint: the 3 x 4 blocks with a non-zero entry.
   const double threshold = options_.sparsity_threshold;
-  pose_row_start_.assign(1, 0);
+  pose_block_start_.assign(1, 0);
   for (int v = 0; v < nv; ++v) {
-    for (int c = 0; c < 4 * nj; ++c) {
-      const Eigen::Vector3d d = model.posedirs.block<3, 1>(3 * v, c);
-      if (d.cwiseAbs().maxCoeff() <= threshold) continue;
-      pose_col_.push_back(c);
-      pose_val_.insert(pose_val_.end(), {d.x(), d.y(), d.z()});
+    for (int j = 0; j < nj; ++j) {
+      const Eigen::Matrix<double, 3, 4> block = model.posedirs.block<3, 4>(3 * v, 4 * j);
+      if (block.cwiseAbs().maxCoeff() <= threshold) continue;
+      pose_block_joint_.push_back(j);
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 4; ++c) pose_block_val_.push_back(block(r, c));
+      }
     }
-    pose_row_start_.push_back(static_cast<int>(pose_col_.size()));
+    pose_block_start_.push_back(static_cast<int>(pose_block_joint_.size()));
   }
   weight_row_start_.assign(1, 0);
   for (int v = 0; v < nv; ++v) {
@@ -68,7 +70,7 @@ SuprEvaluator::SuprEvaluator(const SuprModel& model, const SuprEvaluatorOptions&
   stats_.num_vertices = nv;
   stats_.num_joints = nj;
   stats_.num_shape_coeffs = model.num_shape_coeffs();
-  stats_.posedirs_nonzeros = 3 * static_cast<long>(pose_col_.size());
+  stats_.posedirs_nonzeros = 12 * static_cast<long>(pose_block_joint_.size());
   stats_.weights_nonzeros = static_cast<long>(weight_joint_.size());
 }
 
@@ -136,22 +138,6 @@ void SuprEvaluator::Evaluate(const SuprParams& params, SuprWorkspace& ws,
     SuprJointRotation(params.pose.data() + 3 * j, rotation.data(), ws.features.data() + 4 * j);
     ws.rotations[j] = rotation;
   }
-  // Step 5 with the sparse posedirs.
-  const double* shaped = ws.v_shaped.data();
-  double* posed = output.v_posed.data();
-  const double* features = ws.features.data();
-  for (int v = 0; v < nv; ++v) {
-    double x = shaped[3 * v], y = shaped[3 * v + 1], z = shaped[3 * v + 2];
-    for (int k = pose_row_start_[v]; k < pose_row_start_[v + 1]; ++k) {
-      const double f = features[pose_col_[k]];
-      x += pose_val_[3 * k] * f;
-      y += pose_val_[3 * k + 1] * f;
-      z += pose_val_[3 * k + 2] * f;
-    }
-    posed[3 * v] = x;
-    posed[3 * v + 1] = y;
-    posed[3 * v + 2] = z;
-  }
   // Step 6: the chain; step 7's A_i = [R^g | t^g - R^g J_i].
   for (int j = 0; j < nj; ++j) {
     const Eigen::Vector3d rest = output.rest_joints.row(j).transpose();
@@ -170,15 +156,28 @@ void SuprEvaluator::Evaluate(const SuprParams& params, SuprWorkspace& ws,
     ws.skinning[j].col(3).noalias() = g.col(3) - g.leftCols<3>() * rest;
     output.joints.row(j) = (g.col(3) + params.trans).transpose();
   }
-  // Step 7 with the sparse weights, translation after skinning.
+  // Steps 5 and 7 in one pass over the vertices: sparse pose correctives, then sparse
+  // skinning, translation after skinning.
+  const double* shaped = ws.v_shaped.data();
+  const double* features = ws.features.data();
+  double* posed = output.v_posed.data();
   double* out = output.vertices.data();
   for (int v = 0; v < nv; ++v) {
+    Eigen::Vector3d x(shaped[3 * v], shaped[3 * v + 1], shaped[3 * v + 2]);
+    for (int k = pose_block_start_[v]; k < pose_block_start_[v + 1]; ++k) {
+      const Eigen::Map<const Eigen::Vector4d> f(features + 4 * pose_block_joint_[k]);
+      const Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> block(
+          pose_block_val_.data() + 12 * k);
+      x.noalias() += block * f;
+    }
+    posed[3 * v] = x.x();
+    posed[3 * v + 1] = x.y();
+    posed[3 * v + 2] = x.z();
     Eigen::Matrix<double, 3, 4> blended = Eigen::Matrix<double, 3, 4>::Zero();
     for (int k = weight_row_start_[v]; k < weight_row_start_[v + 1]; ++k) {
       blended.noalias() += weight_val_[k] * ws.skinning[weight_joint_[k]];
     }
-    const Eigen::Vector3d p(posed[3 * v], posed[3 * v + 1], posed[3 * v + 2]);
-    const Eigen::Vector3d result = blended.leftCols<3>() * p + blended.col(3) + params.trans;
+    const Eigen::Vector3d result = blended.leftCols<3>() * x + blended.col(3) + params.trans;
     out[3 * v] = result.x();
     out[3 * v + 1] = result.y();
     out[3 * v + 2] = result.z();

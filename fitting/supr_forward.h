@@ -121,7 +121,7 @@ struct SuprEvaluatorStats {
   int num_vertices = 0;
   int num_joints = 0;
   int num_shape_coeffs = 0;
-  long posedirs_nonzeros = 0;  // entries kept of 3V x 4J
+  long posedirs_nonzeros = 0;  // entries kept of 3V x 4J (whole 3 x 4 vertex-joint blocks)
   long weights_nonzeros = 0;   // entries kept of V x J
   int max_joints_per_vertex = 0;
 };
@@ -155,10 +155,11 @@ class SuprEvaluator {
   Eigen::MatrixXd shapedirs_;   // 3V x B
   Eigen::VectorXd joints_template_;   // 3J: J_regressor [vec(T); 1]
   Eigen::MatrixXd joints_shapedirs_;  // 3J x B: J_regressor[:, :3V] S
-  // posedirs by row (3V rows): CSR over the 4J features.
-  std::vector<int> pose_row_start_;
-  std::vector<int> pose_col_;
-  std::vector<double> pose_val_;
+  // posedirs by vertex: CSR over joints; a kept (vertex, joint) block holds the 3 x 4 values
+  // (axis-major) that the joint's four features move the vertex by.
+  std::vector<int> pose_block_start_;
+  std::vector<int> pose_block_joint_;
+  std::vector<double> pose_block_val_;
   // weights by vertex: CSR over the joints.
   std::vector<int> weight_row_start_;
   std::vector<int> weight_joint_;
