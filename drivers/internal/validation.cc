@@ -13,11 +13,20 @@ void AdjustDouble(std::string_view name, double& value, double min, double max, 
     result.problems.push_back(fmt::format("{} = {}: must be a finite number", name, value));
     return;
   }
-  double adjusted = std::clamp(value, min, max);
+  // GenICam floats without pMin/pMax report +-DBL_MAX (or inf): treat those as unbounded.
+  constexpr double kHuge = 1e300;
+  const bool has_min = std::isfinite(min) && min > -kHuge;
+  const bool has_max = std::isfinite(max) && max < kHuge;
+  double adjusted = value;
+  if (has_min) adjusted = std::max(adjusted, min);
+  if (has_max) adjusted = std::min(adjusted, max);
   std::string why = adjusted != value ? fmt::format("device range [{}, {}]", min, max) : "";
-  if (step > 0.0) {
-    double rounded = min + std::round((adjusted - min) / step) * step;
-    if (rounded > max) rounded -= step;
+  // A float without <Inc> reports DBL_MIN as its increment: no step.
+  const double scale = std::max({std::abs(has_min ? min : 0.0), std::abs(has_max ? max : 0.0), 1e-9});
+  if (std::isfinite(step) && step > 1e-12 * scale && step < kHuge) {
+    const double base = has_min ? min : 0.0;
+    double rounded = base + std::round((adjusted - base) / step) * step;
+    if (has_max && rounded > max) rounded -= step;
     if (std::abs(rounded - adjusted) > 1e-12 * std::max(1.0, std::abs(adjusted))) {
       why += fmt::format("{}device step {}", why.empty() ? "" : ", ", step);
     }
