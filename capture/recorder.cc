@@ -1,0 +1,402 @@
+#include "capture/recorder.h"
+
+#include <sys/statvfs.h>
+#include <time.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "capture/session_writer.h"
+#include "core/error.h"
+#include "core/file_util.h"
+#include "core/logging.h"
+#include "drivers/software_trigger.h"
+
+namespace footscan {
+
+namespace {
+
+double ProcessCpuSeconds() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+uint64_t DiskFreeBytes(const std::filesystem::path& folder) {
+  struct statvfs st {};
+  if (::statvfs(folder.c_str(), &st) != 0) return 0;
+  return static_cast<uint64_t>(st.f_bavail) * st.f_frsize;
+}
+
+// Bytes one frame of the validated configuration needs (MJPEG: at most 3 bytes per pixel).
+uint64_t FrameCapacity(const CameraConfiguration& config, const CameraInfo& info) {
+  const int width = config.roi.width > 0 ? config.roi.width : info.sensor_width;
+  const int height = config.roi.height > 0 ? config.roi.height : info.sensor_height;
+  const int bpp = PixelFormatBytesPerPixel(config.pixel_format);
+  return static_cast<uint64_t>(width) * static_cast<uint64_t>(height) * (bpp > 0 ? bpp : 3);
+}
+
+}  // namespace
+
+// One camera: its device, its record buffers and the queue between its two threads.
+struct Recorder::Stream {
+  size_t slot = 0;
+  CaptureCamera camera;
+  std::shared_ptr<Camera> device;
+  SegmentWriter* segment = nullptr;
+  std::vector<RecordBuffer> buffers;
+  std::vector<RecordMeta> metas;  // metadata of the frame in buffers[i]
+
+  std::mutex mutex;
+  std::condition_variable ready;
+  std::deque<size_t> free;     // buffers the acquisition thread may fill
+  std::deque<size_t> pending;  // buffers waiting for the writer
+  bool acquisition_done = false;
+  std::string error;           // guarded by mutex
+
+  std::atomic<bool> acquiring{true};
+  std::atomic<bool> alive{true};
+  std::atomic<uint64_t> received{0};
+  std::atomic<uint64_t> queue_drops{0};
+  std::atomic<uint64_t> incomplete{0};
+  std::thread acquire_thread;
+  std::thread write_thread;
+  uint64_t last_frames = 0;  // for the live status rates
+  uint64_t last_bytes = 0;
+
+  void SetError(const std::string& message) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (error.empty()) error = message;
+  }
+};
+
+Recorder::Recorder(CameraManager& manager, CaptureConfig config)
+    : manager_(manager), config_(std::move(config)) {}
+
+Recorder::~Recorder() {
+  for (auto& stream : streams_) {
+    stream->acquiring.store(false);
+    if (stream->acquire_thread.joinable()) stream->acquire_thread.join();
+    {
+      std::lock_guard<std::mutex> lock(stream->mutex);
+      stream->acquisition_done = true;
+    }
+    stream->ready.notify_all();
+    if (stream->write_thread.joinable()) stream->write_thread.join();
+  }
+}
+
+Status Recorder::Setup() {
+  std::vector<SessionCamera> session_cameras;
+  std::vector<std::shared_ptr<Camera>> devices;
+  for (size_t slot = 0; slot < config_.cameras.size(); ++slot) {
+    auto stream = std::make_unique<Stream>();
+    stream->slot = slot;
+    stream->camera = config_.cameras[slot];
+    const std::string who = fmt::format("camera {} ({})", stream->camera.name, stream->camera.uri);
+    Expected<std::shared_ptr<Camera>> device = manager_.OpenCamera(stream->camera.uri);
+    if (!device) return device.status().WithContext(who);
+    CameraConfiguration& config = stream->camera.config;
+    ValidationResult validation = (*device)->Validate(config);
+    if (validation.status == ConfigurationStatus::kInvalid) {
+      return Status(StatusCode::kInvalidArgument, who + ": " + validation.ToString());
+    }
+    for (const std::string& change : validation.adjustments) {
+      FOOTSCAN_LOG_WARN("capture", "{}: adjusted {}", who, change);
+    }
+    if (validation.status == ConfigurationStatus::kAdjusted) (void)(*device)->Validate(config);
+    if (Status s = (*device)->Configure(config); !s.ok()) return s.WithContext(who);
+    const uint64_t capacity = FrameCapacity(config, (*device)->info());
+    for (size_t i = 0; i < config_.queue_frames; ++i) {
+      stream->buffers.emplace_back(capacity);
+      stream->free.push_back(i);
+    }
+    stream->metas.resize(config_.queue_frames);
+    stream->device = *device;
+    devices.push_back(*device);
+    session_cameras.push_back({config.camera_id, stream->camera.name, stream->camera.uri,
+                               stream->camera.role});
+    streams_.push_back(std::move(stream));
+  }
+  if (config_.trigger_uri.rfind("software:", 0) == 0) {
+    trigger_ = CreateSoftwareTriggerSource(devices);
+  } else if (!config_.trigger_uri.empty()) {
+    Expected<std::unique_ptr<TriggerSource>> trigger = manager_.OpenTriggerSource(config_.trigger_uri);
+    if (!trigger) return trigger.status().WithContext("trigger " + config_.trigger_uri);
+    trigger_ = std::move(*trigger);
+  }
+  if (trigger_) {
+    if (Status s = trigger_->Configure(config_.trigger); !s.ok()) {
+      return s.WithContext("trigger " + config_.trigger_uri);
+    }
+  }
+  std::string rig_json;
+  try {
+    if (!config_.rig_file.empty()) rig_json = ReadFileToString(config_.rig_file);
+  } catch (const Error& e) {
+    return Status(StatusCode::kNotFound, e.what());
+  }
+  SessionWriterOptions options;
+  options.segment = config_.writer;
+  options.grouping = config_.grouping;
+  options.reserve_bytes = config_.reserve_bytes;
+  Expected<std::unique_ptr<SessionWriter>> writer = SessionWriter::Create(
+      config_.output, session_cameras, options, config_.ToJson(), rig_json);
+  if (!writer) return writer.status();
+  writer_ = std::move(*writer);
+  for (auto& stream : streams_) stream->segment = &writer_->stream(stream->slot);
+  return Status::Ok();
+}
+
+void Recorder::AcquireLoop(Stream& s) {
+  while (s.acquiring.load()) {
+    if (config_.frame_count > 0 && s.received.load() >= config_.frame_count) break;
+    Expected<Frame> frame = s.device->WaitFrame(std::chrono::milliseconds(100));
+    if (!frame) {
+      const StatusCode code = frame.status().code();
+      if (code == StatusCode::kTimeout) continue;
+      if (code == StatusCode::kUnavailable || s.device->state() == CameraState::kDisconnected) {
+        s.SetError("camera lost: " + frame.status().ToString());
+        FOOTSCAN_LOG_ERROR("capture", "camera {} lost: {}; the other cameras go on",
+                           s.camera.name, frame.status().ToString());
+        s.alive.store(false);
+        break;
+      }
+      if (code == StatusCode::kFailedPrecondition) break;  // stopped
+      continue;
+    }
+    s.received.fetch_add(1);
+    std::optional<size_t> slot;
+    {
+      std::lock_guard<std::mutex> lock(s.mutex);
+      if (!s.free.empty()) {
+        slot = s.free.front();
+        s.free.pop_front();
+      }
+    }
+    if (!slot) {
+      s.queue_drops.fetch_add(1);  // the disk is behind: drop rather than stall the camera
+      continue;
+    }
+    const FrameMetadata& metadata = frame->metadata();
+    if (metadata.bytes_used > s.buffers[*slot].payload_capacity()) {
+      s.buffers[*slot] = RecordBuffer(metadata.bytes_used);
+    }
+    std::memcpy(s.buffers[*slot].payload(), frame->data(), metadata.bytes_used);
+    s.metas[*slot] = RecordMeta{metadata, 0};
+    if (metadata.status != FrameStatus::kComplete) s.incomplete.fetch_add(1);
+    frame->Release();  // the driver's buffer goes back before the disk sees the frame
+    {
+      std::lock_guard<std::mutex> lock(s.mutex);
+      s.pending.push_back(*slot);
+    }
+    s.ready.notify_one();
+  }
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    s.acquisition_done = true;
+  }
+  s.ready.notify_one();
+}
+
+void Recorder::WriteLoop(Stream& s) {
+  bool failed = false;
+  for (;;) {
+    size_t slot;
+    {
+      std::unique_lock<std::mutex> lock(s.mutex);
+      s.ready.wait(lock, [&] { return !s.pending.empty() || s.acquisition_done; });
+      if (s.pending.empty()) break;
+      slot = s.pending.front();
+      s.pending.pop_front();
+    }
+    if (!failed) {
+      Status status = s.segment->Write(s.metas[slot], s.buffers[slot]);
+      if (!status.ok()) {
+        failed = true;
+        s.SetError(status.ToString());
+        if (status.code() == StatusCode::kResourceExhausted) disk_full_.store(true);
+      }
+    } else {
+      s.queue_drops.fetch_add(1);
+    }
+    std::lock_guard<std::mutex> lock(s.mutex);
+    s.free.push_back(slot);
+  }
+}
+
+std::string Recorder::CheckStop(double elapsed_s) const {
+  if (stop_requested_.load() || (external_stop_ != nullptr && external_stop_->load())) {
+    return "stop_requested";
+  }
+  if (disk_full_.load()) return "disk_full";
+  bool any_alive = false;
+  bool all_counted = config_.frame_count > 0;
+  for (const auto& s : streams_) {
+    any_alive |= s->alive.load();
+    if (s->alive.load() && s->received.load() < config_.frame_count) all_counted = false;
+  }
+  if (!any_alive) return "all_cameras_lost";
+  if (all_counted) return "frame_count";
+  if (config_.duration_s > 0 && elapsed_s >= config_.duration_s) return "duration";
+  // Triggered with a pulse count: once every pulse fired, frames still missing never come.
+  if (config_.frame_count > 0 && trigger_ && trigger_->pulses_fired() >= config_.frame_count &&
+      elapsed_s >= static_cast<double>(config_.frame_count) / config_.frame_rate_hz + 2.0) {
+    return "frame_count";
+  }
+  return "";
+}
+
+RecorderStatus Recorder::Snapshot(double elapsed_s, double interval_s) {
+  RecorderStatus status;
+  status.elapsed_s = elapsed_s;
+  status.disk_free_bytes = DiskFreeBytes(config_.output);
+  for (auto& s : streams_) {
+    RecorderStatus::Camera c;
+    c.name = s->camera.name;
+    c.frames = s->segment->frames_written();
+    c.drops = s->queue_drops.load() + s->device->Statistics().frames_dropped;
+    const uint64_t bytes = s->segment->bytes_written();
+    if (interval_s > 0) {
+      c.fps = static_cast<double>(c.frames - s->last_frames) / interval_s;
+      c.mb_per_s = static_cast<double>(bytes - s->last_bytes) / interval_s / 1e6;
+    }
+    s->last_frames = c.frames;
+    s->last_bytes = bytes;
+    {
+      std::lock_guard<std::mutex> lock(s->mutex);
+      c.queue_fill = static_cast<double>(s->pending.size()) / static_cast<double>(s->buffers.size());
+    }
+    c.alive = s->alive.load();
+    status.cameras.push_back(c);
+  }
+  return status;
+}
+
+Expected<RecorderSummary> Recorder::Run() {
+  if (Status s = Setup(); !s.ok()) return s;
+  for (auto& s : streams_) {
+    if (Status status = s->device->Start(); !status.ok()) {
+      return status.WithContext("starting camera " + s->camera.name);
+    }
+  }
+  for (auto& s : streams_) {
+    s->write_thread = std::thread([this, stream = s.get()] { WriteLoop(*stream); });
+    s->acquire_thread = std::thread([this, stream = s.get()] { AcquireLoop(*stream); });
+  }
+  if (trigger_) {
+    if (Status s = trigger_->Start(); !s.ok()) {
+      FOOTSCAN_LOG_ERROR("capture", "trigger {} did not start: {}", config_.trigger_uri, s.ToString());
+      RequestStop();
+    }
+  }
+  const double cpu_start = ProcessCpuSeconds();
+  const auto start = std::chrono::steady_clock::now();
+  double last_status = 0.0;
+  std::string reason;
+  double elapsed = 0.0;
+  while (reason.empty()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    reason = CheckStop(elapsed);
+    if (status_callback_ && elapsed - last_status >= status_interval_s_) {
+      status_callback_(Snapshot(elapsed, elapsed - last_status));
+      last_status = elapsed;
+    }
+  }
+  if (trigger_) (void)trigger_->Stop();
+  // Frames exposed by the last pulses are still on their way: give them two frame periods.
+  if (reason == "duration" || reason == "stop_requested") {
+    std::this_thread::sleep_for(std::chrono::duration<double>(2.0 / config_.frame_rate_hz));
+  }
+  for (auto& s : streams_) s->acquiring.store(false);
+  for (auto& s : streams_) s->acquire_thread.join();
+  for (auto& s : streams_) (void)s->device->Stop();
+  for (auto& s : streams_) s->write_thread.join();
+  const double cpu_s = ProcessCpuSeconds() - cpu_start;
+
+  FinalizeInput input;
+  input.stop_reason = reason;
+  RecorderSummary summary;
+  summary.folder = config_.output.string();
+  summary.stop_reason = reason;
+  summary.duration_s = elapsed;
+  summary.cpu_s = cpu_s;
+  for (auto& s : streams_) {
+    RecorderCameraSummary c;
+    c.name = s->camera.name;
+    c.uri = s->camera.uri;
+    c.queue_drops = s->queue_drops.load();
+    c.camera_drops = s->device->Statistics().frames_dropped;
+    c.incomplete = s->incomplete.load();
+    {
+      std::lock_guard<std::mutex> lock(s->mutex);
+      c.error = s->error;
+    }
+    input.queue_drops.push_back(c.queue_drops);
+    input.camera_errors.push_back(c.error);
+    summary.bytes_written += s->segment->bytes_written();
+    summary.cameras.push_back(c);
+  }
+  input.recorder = summary.ToJson();
+  Expected<SessionManifest> manifest = writer_->Finalize(input);
+  if (!manifest) return manifest.status();
+  summary.framesets = manifest->framesets;
+  summary.complete_framesets = manifest->complete_framesets;
+  summary.missing_pulses = manifest->missing_pulses;
+  for (size_t i = 0; i < summary.cameras.size(); ++i) {
+    summary.cameras[i].frames = manifest->cameras[i].frames;
+    if (summary.cameras[i].error.empty()) summary.cameras[i].error = manifest->cameras[i].error;
+  }
+  return summary;
+}
+
+std::string RecorderStatus::Line() const {
+  std::string line = fmt::format("{:6.1f}s ", elapsed_s);
+  for (const Camera& c : cameras) {
+    line += fmt::format(" {} {}{:.1f}fps {:.1f}MB/s q{:.0f}% drop {} |", c.name, c.alive ? "" : "LOST ",
+                        c.fps, c.mb_per_s, c.queue_fill * 100.0, c.drops);
+  }
+  return line + fmt::format(" free {:.1f} GB", static_cast<double>(disk_free_bytes) / 1e9);
+}
+
+std::string RecorderSummary::BriefReport() const {
+  uint64_t frames = 0, drops = 0;
+  for (const auto& c : cameras) {
+    frames += c.frames;
+    drops += c.queue_drops + c.camera_drops;
+  }
+  std::string report = fmt::format(
+      "session {}: stopped by {} after {:.1f} s; {} frames from {} cameras ({:.1f} MB), {} drops; "
+      "{} framesets, {} complete; CPU {:.2f} ms per frame\n",
+      folder, stop_reason, duration_s, frames, cameras.size(),
+      static_cast<double>(bytes_written) / 1e6, drops, framesets, complete_framesets,
+      frames > 0 ? cpu_s * 1e3 / static_cast<double>(frames) : 0.0);
+  for (const auto& c : cameras) {
+    report += fmt::format("  {:<12} {:>7} frames  queue drops {}  camera drops {}  incomplete {}{}\n",
+                          c.name, c.frames, c.queue_drops, c.camera_drops, c.incomplete,
+                          c.error.empty() ? "" : "  ERROR: " + c.error);
+  }
+  return report;
+}
+
+nlohmann::json RecorderSummary::ToJson() const {
+  nlohmann::json cams = nlohmann::json::array();
+  for (const auto& c : cameras) {
+    cams.push_back({{"name", c.name}, {"uri", c.uri}, {"frames", c.frames},
+                    {"queue_drops", c.queue_drops}, {"camera_drops", c.camera_drops},
+                    {"incomplete", c.incomplete}, {"error", c.error}});
+  }
+  return {{"folder", folder}, {"stop_reason", stop_reason}, {"duration_s", duration_s},
+          {"bytes_written", bytes_written}, {"framesets", framesets},
+          {"complete_framesets", complete_framesets}, {"missing_pulses", missing_pulses},
+          {"cpu_s", cpu_s}, {"cameras", cams}};
+}
+
+}  // namespace footscan
