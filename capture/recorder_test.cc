@@ -201,7 +201,9 @@ TEST(RecorderTest, ACameraLostMidRecordingLeavesTheOthersComplete) {
   for (size_t i = 0; i < 45; ++i) {
     const FramesetEntry& set = reader->frameset_entry(i);
     for (size_t slot = 0; slot < 3; ++slot) present[slot] += set.frames[slot] != kMissingFrame;
-    if (i >= 15) EXPECT_EQ(set.frames[1], kMissingFrame) << "frameset " << i;
+    if (i >= 15) {
+      EXPECT_EQ(set.frames[1], kMissingFrame) << "frameset " << i;
+    }
   }
   EXPECT_EQ(present[0], summary->cameras[0].frames);
   EXPECT_EQ(present[1], 15u);
