@@ -1,0 +1,218 @@
+#include "sim/render.h"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/options.h"
+#include "core/parallel.h"
+#include "sim/embree_scene.h"
+#include "sim/render_camera_rays.h"
+#include "sim/render_random.h"
+#include "sim/render_trace.h"
+
+namespace footscan {
+
+void RenderOptions::Check() const {
+  OptionChecker check("RenderOptions");
+  check.InRange("samples_per_axis", samples_per_axis, 1, 64);
+  check.InRange("ray_table_spacing_px", ray_table_spacing_px, 1, 64);
+  sensor.Check();
+}
+
+std::string RenderSummary::BriefReport() const {
+  return fmt::format("{} cameras, {} triangles, {:.1f} M primary rays, {:.1f} M shadow rays in "
+                     "{:.2f} s (BVH {:.3f} s)",
+                     num_cameras, num_triangles, primary_rays * 1e-6, shadow_rays * 1e-6,
+                     render_seconds, build_seconds);
+}
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr int kPacketSize = 16;
+
+// Traces rays in 16-ray packets: the first segment of every ray goes through rtcIntersect16,
+// continuations through the glass one ray at a time. `ray(i, &origin, &direction)` makes ray
+// i of `count`, `done(i, path)` receives its path.
+template <typename MakeRay, typename Done>
+void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int count,
+                    const MakeRay& ray, const Done& done) {
+  RayPacket16 packet;
+  Eigen::Vector3d origins[kPacketSize], directions[kPacketSize];
+  for (int start = 0; start < count; start += kPacketSize) {
+    const int lanes = std::min(kPacketSize, count - start);
+    packet.Reset();
+    for (int lane = 0; lane < lanes; ++lane) {
+      ray(start + lane, &origins[lane], &directions[lane]);
+      packet.Set(lane, origins[lane], directions[lane], 0.0,
+                 tracer.GlassEntry(origins[lane], directions[lane]) + 1e-6);
+    }
+    embree.Intersect(&packet, /*coherent=*/true);
+    for (int lane = 0; lane < lanes; ++lane) {
+      done(start + lane,
+           tracer.Continue(origins[lane], directions[lane], packet.Hit(lane), true));
+    }
+  }
+}
+
+struct Counters {
+  std::atomic<size_t> primary_rays{0};
+  std::atomic<size_t> shadow_rays{0};
+};
+
+void AllocateGroundTruth(int width, int height, const RenderOptions& options,
+                         CameraRender* render) {
+  if (options.ground_truth || options.hit_ids) {
+    render->depth_m = cv::Mat1f(height, width, kNaN);
+    render->mask = Image(ImageFormat{width, height, 1, SampleType::kU8});
+  }
+  if (options.hit_ids) {
+    render->mesh_index = cv::Mat1i(height, width, -1);
+    render->triangle = cv::Mat1i(height, width, -1);
+    render->barycentric = cv::Mat2f(height, width, cv::Vec2f(0.0f, 0.0f));
+    render->point_in_world = cv::Mat3f(height, width, cv::Vec3f(kNaN, kNaN, kNaN));
+  }
+}
+
+void StoreGroundTruth(const EmbreeScene& embree, const PathHit& path, int x, int y,
+                      const RenderOptions& options, CameraRender* render) {
+  uint8_t mask = 0;
+  if (path.hit.hit()) {
+    const SurfacePoint surface = embree.Surface(path.hit, path.point, path.direction);
+    render->depth_m(y, x) = static_cast<float>(path.depth_m);
+    mask = surface.foreground ? 255 : 0;
+    if (options.hit_ids) {
+      if (surface.mesh_index >= 0) {
+        render->mesh_index(y, x) = surface.mesh_index;
+        render->triangle(y, x) = static_cast<int>(path.hit.primitive);
+        render->barycentric(y, x) = cv::Vec2f(path.hit.u, path.hit.v);
+      }
+      render->point_in_world(y, x) = cv::Vec3f(static_cast<float>(path.point.x()),
+                                                static_cast<float>(path.point.y()),
+                                                static_cast<float>(path.point.z()));
+    }
+  }
+  render->mask.Row(y)[x] = mask;
+}
+
+CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& tracer,
+                             const RigCamera& camera, const RenderOptions& options,
+                             Counters* counters) {
+  const PinholeCamera pinhole = camera.Pinhole();
+  const CameraRayTable table(pinhole, options.ray_table_spacing_px);
+  const Eigen::Matrix3d world_from_cam = camera.cam_from_world.rotation.inverse().toRotationMatrix();
+  const Eigen::Vector3d center = camera.center_in_world();
+  const int width = camera.width, height = camera.height;
+  const int n = options.samples_per_axis, samples = n * n;
+  const double inverse_n = 1.0 / n;
+  const uint64_t camera_seed =
+      render_random::Hash(options.seed, options.frame_index, camera.id);
+
+  CameraRender render;
+  render.camera_id = camera.id;
+  render.camera_name = camera.name;
+  cv::Mat1f signal(height, width, 0.0f);
+  AllocateGroundTruth(width, height, options, &render);
+  const double gain = options.sensor.gain_dn / samples;
+
+  auto direction_at = [&](double u, double v) {
+    const Eigen::Vector2d xy = table.Normalized(u, v);
+    return Eigen::Vector3d(world_from_cam * Eigen::Vector3d(xy.x(), xy.y(), 1.0)).normalized();
+  };
+
+  ParallelForRange(0, static_cast<size_t>(height), [&](size_t row_begin, size_t row_end) {
+    size_t shadow_rays = 0, primary_rays = 0;
+    for (int y = static_cast<int>(row_begin); y < static_cast<int>(row_end); ++y) {
+      float* out = signal[y];
+      // Stratified jittered samples: sample s of pixel x at cell (s % n, s / n).
+      TraceInPackets(
+          embree, tracer, width * samples,
+          [&](int i, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
+            const int x = i / samples, s = i % samples;
+            const uint64_t key = render_random::Hash(
+                camera_seed, static_cast<uint64_t>(y) * width + x, static_cast<uint64_t>(s));
+            const double jx = render_random::UnitDouble(render_random::Mix(key));
+            const double jy = render_random::UnitDouble(render_random::Mix(key + 1));
+            *origin = center;
+            *direction = direction_at(x - 0.5 + (s % n + jx) * inverse_n,
+                                      y - 0.5 + (s / n + jy) * inverse_n);
+          },
+          [&](int i, const PathHit& path) {
+            out[i / samples] += static_cast<float>(gain * tracer.Radiance(path, &shadow_rays));
+          });
+      primary_rays += static_cast<size_t>(width) * samples;
+      if (options.ground_truth || options.hit_ids) {
+        TraceInPackets(
+            embree, tracer, width,
+            [&](int x, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
+              *origin = center;
+              *direction = direction_at(x, y);
+            },
+            [&](int x, const PathHit& path) {
+              StoreGroundTruth(embree, path, x, y, options, &render);
+            });
+        primary_rays += static_cast<size_t>(width);
+      }
+    }
+    counters->primary_rays += primary_rays;
+    counters->shadow_rays += shadow_rays;
+  }, /*grain=*/2);
+
+  render.image = ApplySensor(signal, options.sensor, render_random::Hash(camera_seed, 0x5E7502));
+  if (options.keep_signal) render.signal_dn = signal;
+  return render;
+}
+
+}  // namespace
+
+FramesetRender RenderCameras(const Scene& scene, const Rig& rig,
+                             const std::vector<camera_id_t>& camera_ids,
+                             const RenderOptions& options) {
+  options.Check();
+  rig.Check();
+  const GlassPlate* plate = rig.plate ? &*rig.plate : nullptr;
+  for (const Projector& projector : scene.projectors) {
+    if (projector.role == CameraRole::kBelow && plate == nullptr) {
+      throw InvalidArgument(fmt::format("Scene: projector '{}' is below the glass but rig '{}' "
+                                        "has no plate; add the plate to the rig",
+                                        projector.name, rig.name));
+    }
+  }
+  std::vector<const RigCamera*> cameras;
+  for (camera_id_t id : camera_ids) cameras.push_back(&rig.Camera(id));
+
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const EmbreeScene embree(scene, plate);
+  const SceneTracer tracer(scene, embree, plate);
+  const auto built = Clock::now();
+
+  FramesetRender frameset;
+  Counters counters;
+  for (const RigCamera* camera : cameras) {
+    frameset.cameras.push_back(RenderOneCamera(embree, tracer, *camera, options, &counters));
+  }
+  RenderSummary& summary = frameset.summary;
+  summary.num_cameras = cameras.size();
+  summary.num_triangles = embree.num_triangles();
+  summary.primary_rays = counters.primary_rays;
+  summary.shadow_rays = counters.shadow_rays;
+  summary.build_seconds = std::chrono::duration<double>(built - start).count();
+  summary.render_seconds = std::chrono::duration<double>(Clock::now() - built).count();
+  FOOTSCAN_LOG_DEBUG("sim", "rendered: {}", summary.BriefReport());
+  return frameset;
+}
+
+FramesetRender RenderFrameset(const Scene& scene, const Rig& rig, const RenderOptions& options) {
+  std::vector<camera_id_t> ids;
+  for (const RigCamera& camera : rig.cameras) ids.push_back(camera.id);
+  return RenderCameras(scene, rig, ids, options);
+}
+
+}  // namespace footscan

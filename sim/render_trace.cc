@@ -1,0 +1,119 @@
+#include "sim/render_trace.h"
+
+#include <cmath>
+#include <limits>
+
+namespace footscan {
+
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// Continuation rays start this far back inside the glass, so a surface lying on the glass top
+// (a board, the sole in contact) is hit at t = kRestartOffset instead of being skipped.
+constexpr double kRestartOffset = 1e-6;
+// Objects touching the glass top are hit before the ray enters the plate.
+constexpr double kGlassContactSlack = 1e-6;
+// Occlusion rays skip this much at both ends (BVH coordinates are single precision).
+constexpr double kShadowEpsilon = 1e-5;
+
+}  // namespace
+
+SceneTracer::SceneTracer(const Scene& scene, const EmbreeScene& embree, const GlassPlate* plate)
+    : scene_(scene), embree_(embree), plate_(plate) {
+  if (plate_ != nullptr) {
+    plate_->Check();
+    plate_up_ = plate_->ToArray();
+    // The slab seen from above: normal flipped, "top" = the original bottom surface
+    // ({-n . x = thickness - offset} = {n . x = offset - thickness}).
+    const Eigen::Vector3d normal = plate_->normal.normalized();
+    plate_down_ = {-normal.x(), -normal.y(), -normal.z(), plate_->thickness_m - plate_->offset_m,
+                   plate_->thickness_m};
+  }
+}
+
+bool SceneTracer::InsideOutline(const Eigen::Vector3d& point) const {
+  return std::abs(point.x()) <= 0.5 * plate_->size_x_m &&
+         std::abs(point.y()) <= 0.5 * plate_->size_y_m;
+}
+
+double SceneTracer::GlassEntry(const Eigen::Vector3d& origin,
+                               const Eigen::Vector3d& direction) const {
+  if (plate_ == nullptr) return kInfinity;
+  const double s = plate_->normal.dot(origin), c = plate_->normal.dot(direction);
+  const double top = plate_->offset_m, bottom = plate_->offset_m - plate_->thickness_m;
+  double t = kInfinity;
+  if (s > top && c < 0.0) {
+    t = (top - s) / c;
+  } else if (s < bottom && c > 0.0) {
+    t = (bottom - s) / c;
+  } else {
+    return kInfinity;
+  }
+  return InsideOutline(origin + t * direction) ? t : kInfinity;
+}
+
+PathHit SceneTracer::Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                           bool coherent) const {
+  const double t_glass = GlassEntry(origin, direction);
+  const RayHit first = embree_.Intersect(origin, direction, 0.0, t_glass + kGlassContactSlack,
+                                         coherent);
+  return Continue(origin, direction, first, coherent);
+}
+
+PathHit SceneTracer::Continue(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                              const RayHit& first, bool coherent) const {
+  PathHit path;
+  Eigen::Vector3d o = origin, d = direction;
+  double restart = 0.0;
+  path.segment_origin = origin;
+  RayHit hit = first;
+  for (int pass = 0;; ++pass) {
+    path.direction = d;
+    if (hit.hit()) {
+      path.hit = hit;
+      path.point = o + hit.distance * d;
+      path.depth_m = hit.distance - restart;
+      return path;
+    }
+    const double t_glass = GlassEntry(o, d);
+    if (!std::isfinite(t_glass) || pass >= 2) return path;  // escaped
+    const auto& params = plate_->normal.dot(d) > 0.0 ? plate_up_ : plate_down_;
+    Eigen::Vector3d exit, d_out;
+    if (RefractThroughPlate(params.data(), plate_->refractive_index, o.data(), d.data(),
+                            exit.data(), d_out.data()) != ProjectionStatus::kOk ||
+        !InsideOutline(exit)) {
+      return path;  // leaves through the plate's edge, into the frame: dark
+    }
+    path.transmittance *= scene_.glass_transmittance;
+    ++path.glass_passes;
+    path.segment_origin = exit;
+    restart = kRestartOffset;
+    o = exit - restart * d_out;
+    d = d_out;
+    hit = embree_.Intersect(o, d, 0.0, GlassEntry(o, d) + kGlassContactSlack, coherent);
+  }
+}
+
+double SceneTracer::Radiance(const PathHit& path, size_t* shadow_rays) const {
+  if (!path.hit.hit()) return scene_.background_radiance * path.transmittance;
+  const SurfacePoint surface = embree_.Surface(path.hit, path.point, path.direction);
+  double irradiance = scene_.ambient_irradiance;
+  for (const Projector& projector : scene_.projectors) {
+    const auto light =
+        ProjectorLightAt(projector, plate_, scene_.glass_transmittance, path.point);
+    if (!light) continue;
+    const double cosine = surface.normal.dot(light->to_light);
+    if (cosine <= 0.0) continue;
+    if (light->free_path_m > 2.0 * kShadowEpsilon) {
+      ++*shadow_rays;
+      if (embree_.Occluded(path.point, light->to_light, kShadowEpsilon,
+                           light->free_path_m - kShadowEpsilon)) {
+        continue;
+      }
+    }
+    irradiance += cosine * light->irradiance;
+  }
+  return surface.albedo * irradiance * path.transmittance;
+}
+
+}  // namespace footscan

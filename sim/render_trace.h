@@ -1,0 +1,57 @@
+// Following one ray through the scene and the glass plate, and shading what it hits. The plate
+// is not in the BVH: it is an analytic slab (calib/refractive_camera.h, GlassPlate) over its
+// size_x_m x size_y_m outline, and a ray that meets it is refracted through both surfaces with
+// the calibration model's RefractThroughPlate (for rays going down, through the same plate
+// seen from the other side). Fresnel reflection at the glass is not modelled; the plate
+// attenuates by Scene::glass_transmittance per pass.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "calib/refractive_camera.h"
+#include "sim/embree_scene.h"
+#include "sim/scene.h"
+
+namespace footscan {
+
+// Where a ray (and its refracted continuations) ended.
+struct PathHit {
+  RayHit hit;                                            // hit.hit() false: the ray escaped
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();       // world hit point
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();   // unit, of the last segment
+  Eigen::Vector3d segment_origin = Eigen::Vector3d::Zero();  // start of the last segment
+  double depth_m = 0.0;        // from segment_origin to point along direction
+  double transmittance = 1.0;  // product of the glass passes
+  int glass_passes = 0;
+};
+
+class SceneTracer {
+ public:
+  // `plate` may be null (no glass). Both must outlive the tracer.
+  SceneTracer(const Scene& scene, const EmbreeScene& embree, const GlassPlate* plate);
+
+  // Traces from `origin` along unit `direction`; `coherent` hints primary rays.
+  PathHit Trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                bool coherent = false) const;
+  // Radiance towards the viewer at a path's end (background radiance for a miss), including
+  // the glass transmittance along the path. Counts its occlusion rays in *shadow_rays.
+  double Radiance(const PathHit& path, size_t* shadow_rays) const;
+
+  // Continues a path after its first segment was intersected elsewhere (packet tracing):
+  // `first` is the hit of the segment [0, t_far] that ends at the plate (or infinity).
+  PathHit Continue(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                   const RayHit& first, bool coherent) const;
+  // Distance to where the ray enters the plate, or infinity if it does not.
+  double GlassEntry(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) const;
+
+ private:
+  bool InsideOutline(const Eigen::Vector3d& point) const;
+
+  const Scene& scene_;
+  const EmbreeScene& embree_;
+  const GlassPlate* plate_;
+  std::array<double, kPlateNumParams> plate_up_{};    // the plate as given (normal up)
+  std::array<double, kPlateNumParams> plate_down_{};  // the same slab seen from above
+};
+
+}  // namespace footscan

@@ -1,0 +1,54 @@
+#include "sim/sensor.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/options.h"
+#include "sim/render_random.h"
+
+namespace footscan {
+
+void SensorOptions::Check() const {
+  OptionChecker check("SensorOptions");
+  check.Greater("gain_dn", gain_dn, 0.0);
+  check.Greater("electrons_per_dn", electrons_per_dn, 0.0);
+  check.GreaterEqual("read_noise_dn", read_noise_dn, 0.0);
+  check.InRange("defocus_sigma_px", defocus_sigma_px, 0.0, 50.0);
+}
+
+Image ApplySensor(const cv::Mat1f& signal_dn, const SensorOptions& options, uint64_t seed) {
+  options.Check();
+  if (signal_dn.empty()) throw InvalidArgument("ApplySensor: the signal image is empty");
+  cv::Mat1f signal = signal_dn;
+  if (options.defocus_sigma_px > 0.0) {
+    cv::GaussianBlur(signal_dn, signal, cv::Size(0, 0), options.defocus_sigma_px,
+                     options.defocus_sigma_px, cv::BORDER_REFLECT);
+  }
+  Image image(ImageFormat{signal.cols, signal.rows, 1, SampleType::kU8});
+  const double inverse_gain = 1.0 / options.electrons_per_dn;
+  for (int y = 0; y < signal.rows; ++y) {
+    const float* in = signal[y];
+    uint8_t* out = image.Row(y);
+    for (int x = 0; x < signal.cols; ++x) {
+      double value = std::max(0.0, static_cast<double>(in[x]));
+      if (options.noise) {
+        const uint64_t pixel = static_cast<uint64_t>(y) * signal.cols + x;
+        const uint64_t key = render_random::Hash(seed, pixel);
+        const double shot = std::sqrt(value * inverse_gain) *
+                            render_random::Normal(render_random::Mix(key),
+                                                  render_random::Mix(key + 1));
+        const double read = options.read_noise_dn *
+                            render_random::Normal(render_random::Mix(key + 2),
+                                                  render_random::Mix(key + 3));
+        value += shot + read;
+      }
+      out[x] = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+    }
+  }
+  return image;
+}
+
+}  // namespace footscan
