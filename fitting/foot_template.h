@@ -19,6 +19,7 @@
 
 #include <array>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/mesh.h"
@@ -81,8 +82,9 @@ struct FootTemplate {
 // loop) does not depend on the parameters. Throws InvalidArgument for parameters out of range.
 FootTemplate BuildFootTemplate(const FootShapeParams& params = {});
 
-// The SUPR-Foot kinematic tree and joint names (same for every foot of this model).
+// The SUPR-Foot kinematic tree and joint names ("right_ankle", "left_toe1_distal", ...), the
+// same for every foot of this model.
 std::vector<int> FootJointParents();
-std::vector<std::string> FootJointNames();
+std::vector<std::string> FootJointNames(std::string_view side = "right");
 
 }  // namespace footscan

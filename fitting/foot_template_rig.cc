@@ -63,11 +63,12 @@ std::vector<int> FootJointParents() {
   return parents;
 }
 
-std::vector<std::string> FootJointNames() {
-  std::vector<std::string> names = {"root", "ankle", "ball"};
+std::vector<std::string> FootJointNames(std::string_view side) {
+  std::vector<std::string> names;
+  for (const char* joint : {"root", "ankle", "ball"}) names.push_back(fmt::format("{}_{}", side, joint));
   for (int t = 1; t <= 5; ++t) {
-    names.push_back(fmt::format("toe{}_proximal", t));
-    names.push_back(fmt::format("toe{}_distal", t));
+    names.push_back(fmt::format("{}_toe{}_proximal", side, t));
+    names.push_back(fmt::format("{}_toe{}_distal", side, t));
   }
   return names;
 }

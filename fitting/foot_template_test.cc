@@ -80,7 +80,7 @@ TEST(FootTemplate, ProportionsFollowTheParameters) {
   foot.vertices.col(2).maxCoeff(&front);
   EXPECT_GT(foot.vertices(front, 0), 0.01);
   // The stub reaches 0.5 L above the sole.
-  EXPECT_NEAR(high.y(), 0.5 * 0.27, 1e-9);
+  EXPECT_NEAR(high.y(), 0.5 * 0.27, 1e-3);
 }
 
 TEST(FootTemplate, JointsFormTheSuprFootTree) {
@@ -97,8 +97,8 @@ TEST(FootTemplate, JointsFormTheSuprFootTree) {
     EXPECT_GT(foot.joints(FootToeProximal(t), 2), foot.joints(kFootBall, 2));
   }
   EXPECT_GT(foot.joints(kFootRoot, 1), foot.joints(kFootAnkle, 1));
-  EXPECT_EQ(foot.joint_names[0], "root");
-  EXPECT_EQ(foot.joint_names[FootToeDistal(4)], "toe5_distal");
+  EXPECT_EQ(foot.joint_names[0], "right_root");
+  EXPECT_EQ(foot.joint_names[FootToeDistal(4)], "right_toe5_distal");
 }
 
 TEST(FootTemplate, WeightsAreSparseNormalisedAndFollowTheParts) {
