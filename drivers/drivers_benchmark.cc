@@ -1,6 +1,6 @@
 // Per-frame overhead of the camera API: the sim backend (software trigger -> frame delivered ->
-// buffer returned) with an empty source and with the test pattern, and the Aravis backend on a
-// loopback fake GigE Vision camera (needs tools/ci/setup-loopback.sh). Counters:
+// buffer returned) with an empty source and with the test pattern, and the Aravis backend
+// streaming free-run from a loopback fake GigE Vision camera (needs tools/ci/setup-loopback.sh). Counters:
 // us_per_frame (wall), cpu_us_per_frame (whole process, all threads), copies_per_frame (frames
 // whose pixels were not where the source rendered them).
 #include <arv.h>
@@ -94,7 +94,9 @@ void BM_SimSoftwareTrigger(benchmark::State& state) {
 BENCHMARK(BM_SimSoftwareTrigger)->Args({1280, 1024, 0})->Args({1280, 1024, 1})
     ->Args({640, 480, 1})->UseRealTime()->Unit(benchmark::kMicrosecond);
 
-void BM_AravisLoopbackSoftwareTrigger(benchmark::State& state) {
+// Free-run at range(2) Hz: wall time per frame is the frame period; cpu_us_per_frame is the
+// whole process (the fake camera's sender thread, Aravis' receiver thread and ours).
+void BM_AravisLoopbackFreeRun(benchmark::State& state) {
   ArvGvFakeCamera* fake = arv_gv_fake_camera_new_full("127.0.0.2", "BENCH2", nullptr);
   if (!arv_gv_fake_camera_is_running(fake)) {
     g_object_unref(fake);
@@ -106,22 +108,43 @@ void BM_AravisLoopbackSoftwareTrigger(benchmark::State& state) {
     (void)manager.AddBackend(CreateAravisBackend());
     Expected<std::shared_ptr<Camera>> camera = manager.OpenCamera("aravis:127.0.0.2");
     CameraConfiguration config;
-    config.trigger_mode = TriggerMode::kSoftware;
+    config.trigger_mode = TriggerMode::kFreeRun;
+    config.frame_rate_hz = static_cast<double>(state.range(2));
     config.roi = Roi{0, 0, static_cast<int>(state.range(0)), static_cast<int>(state.range(1))};
     config.exposure_s = 1e-4;
+    config.buffer_count = 16;
     if (camera) (void)(*camera)->Validate(config);
     if (!camera || !(*camera)->Configure(config).ok() || !(*camera)->Start().ok()) {
       state.SkipWithError("fake camera did not start");
     } else {
-      RunTriggered(state, **camera, nullptr);
+      const double cpu_start = ProcessCpuSeconds();
+      const auto wall_start = std::chrono::steady_clock::now();
+      int64_t frames = 0;
+      for (auto _ : state) {
+        Expected<Frame> frame = (*camera)->WaitFrame(std::chrono::milliseconds(2000));
+        if (!frame) {
+          state.SkipWithError(frame.status().ToString().c_str());
+          break;
+        }
+        ++frames;
+      }
+      const double wall_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
       CameraStatistics stats = (*camera)->Statistics();
+      if (frames > 0) {
+        state.counters["us_per_frame"] = 1e6 * wall_s / frames;
+        state.counters["cpu_us_per_frame"] = 1e6 * (ProcessCpuSeconds() - cpu_start) / frames;
+      }
       state.counters["incomplete"] = static_cast<double>(stats.frames_incomplete);
+      state.counters["dropped"] = static_cast<double>(stats.frames_dropped);
+      state.SetItemsProcessed(frames);
       (void)(*camera)->Stop();
     }
   }
   g_object_unref(fake);
 }
-BENCHMARK(BM_AravisLoopbackSoftwareTrigger)->Args({512, 512})->Args({1280, 1024})
+// width, height, frame rate (Hz)
+BENCHMARK(BM_AravisLoopbackFreeRun)->Args({512, 512, 100})->Args({1280, 1024, 100})
     ->UseRealTime()->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 
 }  // namespace
