@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -15,19 +14,15 @@ namespace {
 // Parses a GenICam XML file into an ArvGc without a device (owned by the caller).
 ArvGc* LoadGenicam(const std::string& path) {
   std::ifstream file(path, std::ios::binary);
-  EXPECT_TRUE(file.good()) << path << " is missing: set FOOTSCAN_SHARED_DIR to the folder "
-                           << "holding data/genicam-xml/";
+  EXPECT_TRUE(file.good()) << path << " is missing (tests/data/genicam-xml of the source tree)";
   std::stringstream text;
   text << file.rdbuf();
   const std::string xml = text.str();
   return arv_gc_new(nullptr, xml.data(), xml.size());
 }
 
-// The shared design data (FOOTSCAN_SHARED_DIR, default /work/shared) holds the XML files.
-const std::string kXmlDir = std::string(std::getenv("FOOTSCAN_SHARED_DIR") != nullptr
-                                            ? std::getenv("FOOTSCAN_SHARED_DIR")
-                                            : "/work/shared") +
-                            "/data/genicam-xml/";
+// The XML files are copied into the project with their README (sources and licences).
+const std::string kXmlDir = std::string(FOOTSCAN_SOURCE_DIR) + "/tests/data/genicam-xml/";
 
 TEST(GenicamFeaturesTest, AravisFakeCameraUsesSfnc1Names) {
   ArvGc* genicam = LoadGenicam(kXmlDir + "aravis-synthetic/arv-fake-camera.xml");
