@@ -9,6 +9,34 @@
 
 namespace footscan {
 
+namespace {
+
+// On x86-64 the shape kernel is also compiled for AVX2 + FMA (x86-64-v3) and chosen at load
+// time; the default clone runs on any x86-64.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define FOOTSCAN_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define FOOTSCAN_SIMD_CLONES
+#endif
+
+// out = base + columns[:, :count] coeffs, columns column-major with `rows` rows. Blocked over
+// rows so the output block stays in L1 while the columns stream through.
+FOOTSCAN_SIMD_CLONES void LinearCombination(const double* base, const double* columns, long rows,
+                                            int count, const double* coeffs, double* out) {
+  constexpr long kBlock = 256;
+  for (long start = 0; start < rows; start += kBlock) {
+    const long end = std::min(rows, start + kBlock);
+    for (long r = start; r < end; ++r) out[r] = base[r];
+    for (int b = 0; b < count; ++b) {
+      const double c = coeffs[b];
+      const double* column = columns + b * rows;
+      for (long r = start; r < end; ++r) out[r] += column[r] * c;
+    }
+  }
+}
+
+}  // namespace
+
 SuprParams SuprParams::Zero(const SuprModel& model, int num_betas) {
   SuprParams params;
   params.pose = Eigen::VectorXd::Zero(3 * model.num_joints());
@@ -88,14 +116,10 @@ void SuprEvaluator::CheckParams(const SuprParams& params) const {
 // Steps 1-2: v_shaped and the rest joints, linear in betas.
 void SuprEvaluator::ComputeShape(const Eigen::VectorXd& betas, SuprWorkspace& ws) const {
   const int nb = static_cast<int>(betas.size());
-  Eigen::VectorXd& shaped = ws.v_shaped;
-  Eigen::VectorXd& joints = ws.rest_joints;
-  shaped = v_template_;
-  joints = joints_template_;
-  if (nb > 0) {
-    shaped.noalias() += shapedirs_.leftCols(nb) * betas;
-    joints.noalias() += joints_shapedirs_.leftCols(nb) * betas;
-  }
+  LinearCombination(v_template_.data(), shapedirs_.data(), shapedirs_.rows(), nb, betas.data(),
+                    ws.v_shaped.data());
+  LinearCombination(joints_template_.data(), joints_shapedirs_.data(), joints_shapedirs_.rows(),
+                    nb, betas.data(), ws.rest_joints.data());
 }
 
 void SuprEvaluator::Evaluate(const SuprParams& params, SuprWorkspace& ws,
