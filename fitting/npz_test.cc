@@ -8,6 +8,8 @@
 #include <fstream>
 #include <numeric>
 
+#include <unistd.h>
+
 #include "core/error.h"
 #include "core/file_util.h"
 
@@ -267,6 +269,41 @@ TEST_F(NpzTest, MissingKeyAndBrokenFilesAreReported) {
         cut.Read("present");
       },
       ParseError);
+}
+
+// Every single-byte corruption of a small archive either still reads or throws a footscan
+// Error; never a crash, an allocation failure or another exception type.
+TEST_F(NpzTest, CorruptedBytesNeverCrash) {
+  std::vector<double> values(12);
+  std::iota(values.begin(), values.end(), 1.0);
+  for (bool compress : {false, true}) {
+    NpzWriter writer;
+    writer.Add("a", NpyArray::FromDoubles({4, 3}, values));
+    writer.Add("b", NpyArray::FromInt32s({2}, std::vector<int32_t>{7, 8}));
+    writer.Write(dir_ / "good.npz", {.compress = compress});
+    const std::string good = ReadFileToString(dir_ / "good.npz");
+    // On tmpfs when there is one: rewriting a file hundreds of times on ext4 is slow.
+    const fs::path bad_path = fs::is_directory("/dev/shm")
+                                  ? fs::path("/dev/shm") / ("footscan_npz_test_" +
+                                                            std::to_string(::getpid()) + ".npz")
+                                  : dir_ / "bad.npz";
+    int errors = 0, trials = 0;
+    // About 200 offsets spread over the file (local headers, .npy headers, data, directory).
+    for (size_t offset = 0; offset < good.size(); offset += 1 + good.size() / 200, ++trials) {
+      std::string bad = good;
+      bad[offset] = static_cast<char>(bad[offset] ^ 0x5a);
+      std::ofstream(bad_path, std::ios::binary | std::ios::trunc) << bad;
+      try {
+        const NpzReader reader(bad_path);
+        for (const std::string& key : reader.keys()) reader.Read(key);
+      } catch (const Error&) {
+        ++errors;
+      }
+    }
+    // Most corruptions are detected (headers, CRCs, sizes); some hit unused bytes.
+    fs::remove(bad_path);
+    EXPECT_GT(errors, trials / 2) << "compress " << compress;
+  }
 }
 
 }  // namespace

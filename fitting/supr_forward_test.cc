@@ -287,5 +287,16 @@ TEST(SuprForwardTest, JetJacobiansMatchNumericDifferentiation) {
   EXPECT_LT(worst, 1e-7);
 }
 
+TEST(SuprForwardTest, WorldFromModelRotationPutsTheFootOnTheGlass) {
+  const Eigen::Matrix3d world_from_model = WorldFromModelRotation();
+  EXPECT_LT((world_from_model * world_from_model.transpose() - Eigen::Matrix3d::Identity()).norm(),
+            1e-15);
+  EXPECT_DOUBLE_EQ(world_from_model.determinant(), 1.0);
+  // Model y (up) -> world z (up); model z (heel to toe) -> world x (heel to toe).
+  EXPECT_EQ(world_from_model * Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ());
+  EXPECT_EQ(world_from_model * Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX());
+  EXPECT_EQ(world_from_model * Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY());
+}
+
 }  // namespace
 }  // namespace footscan

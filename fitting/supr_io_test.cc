@@ -115,6 +115,22 @@ TEST_F(SuprIoTest, SaveLoadRoundTripIsExactAndDeterministic) {
   EXPECT_NEAR(joints.ToDoubles()[4], rest.rest_joints(1, 1), 1e-15);
 }
 
+// A body-sized joint tree (SUPR's 75 joints) on a smaller mesh: any V, J, B round-trips and
+// evaluates identically after loading.
+TEST_F(SuprIoTest, BodySizedJointTreeRoundTrips) {
+  const SuprModel body = MakeRandomSuprModel(
+      {.num_vertices = 1500, .num_joints = 75, .num_shape_coeffs = 20, .seed = 8});
+  SaveSuprModel(dir_ / "body.npz", body);
+  const SuprModel loaded = LoadSuprModel(dir_ / "body.npz");
+  ExpectSameModel(loaded, body, 0.0);
+  SuprParams params = SuprParams::Zero(body, 20);
+  for (int i = 0; i < params.pose.size(); ++i) params.pose(i) = 0.01 * (i % 7 - 3);
+  params.betas.setConstant(0.5);
+  const SuprOutput a = SuprEvaluator(body).Evaluate(params);
+  const SuprOutput b = SuprEvaluator(loaded).Evaluate(params);
+  EXPECT_EQ(a.vertices, b.vertices);
+}
+
 TEST_F(SuprIoTest, LoadsPlainSuprFilesWithFloat32AndOtherIntegerTypes) {
   Arrays a = FileArrays(model_);
   // float32 everywhere, uint32 kinematic tree with the 4294967295 sentinel, int64 faces.
