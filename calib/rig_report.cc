@@ -15,6 +15,15 @@ Eigen::Vector3d ViewingDirection(const RigCamera& camera) {
 
 nlohmann::json Array3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
+// Millimetres for display, without "-0.00" from rounding noise.
+Eigen::Vector3d DisplayMm(const Eigen::Vector3d& v_m) {
+  Eigen::Vector3d mm = v_m * 1e3;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(mm[i]) < 5e-4) mm[i] = 0.0;
+  }
+  return mm;
+}
+
 }  // namespace
 
 nlohmann::json RigCheckJson(const Rig& rig, const std::string& file) {
@@ -65,7 +74,7 @@ std::string RigCheckText(const Rig& rig, const std::string& file) {
   text += fmt::format("{:>4}  {:<20} {:<6} {:<16} {:>10} {:>8}  {:<28} {}\n", "id", "name", "role",
                       "pod", "size px", "fx px", "centre (mm)", "looks along");
   for (const RigCamera& camera : rig.cameras) {
-    const Eigen::Vector3d c = camera.center_in_world() * 1e3;
+    const Eigen::Vector3d c = DisplayMm(camera.center_in_world());
     const Eigen::Vector3d d = ViewingDirection(camera);
     text += fmt::format("{:>4}  {:<20} {:<6} {:<16} {:>10} {:>8.1f}  {:<28} [{:+.3f}, {:+.3f}, {:+.3f}]\n",
                         camera.id, camera.name, CameraRoleName(camera.role),
@@ -129,7 +138,7 @@ std::string PointProjectionText(const PointProjection& p) {
                                  p.pixel.x(), p.pixel.y(), camera,
                                  p.through_glass ? ", through the glass" : "");
   if (p.through_glass) {
-    const Eigen::Vector3d c = p.glass_crossing_in_world * 1e3;
+    const Eigen::Vector3d c = DisplayMm(p.glass_crossing_in_world);
     text += fmt::format("  the ray leaves the glass top surface at ({:.2f}, {:.2f}, {:.2f}) mm\n",
                         c.x(), c.y(), c.z());
   }
