@@ -1,0 +1,194 @@
+// Capture throughput on this machine's disk (docs/perf-capture.md):
+//   BM_RawDirectWrite        sequential O_DIRECT writes of 8 MiB blocks (dd oflag=direct):
+//                            the disk's raw rate, measured in the same run.
+//   BM_SessionWriterFlatOut  12 camera streams of 1280x1024 8-bit records written as fast as
+//                            they go (CRC-32C, headers, fallocate, O_DIRECT, fdatasync).
+//   BM_Recorder12Cameras     the whole recorder: 12 sim cameras, 1280x1024 Mono8, 60 fps,
+//                            software trigger, for FOOTSCAN_BENCH_SECONDS (default 20) s;
+//                            reports drops, MB/s and CPU per frame.
+// Files go to FOOTSCAN_BENCH_DIR (default: the current folder) and are deleted afterwards.
+#include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <thread>
+
+#include "capture/recorder.h"
+#include "capture/session_writer.h"
+#include "drivers/sim/sim_backend.h"
+
+namespace footscan {
+namespace {
+
+constexpr int kWidth = 1280;
+constexpr int kHeight = 1024;
+constexpr int kCameras = 12;
+
+std::filesystem::path BenchDir(const std::string& name) {
+  const char* env = std::getenv("FOOTSCAN_BENCH_DIR");
+  auto dir = std::filesystem::path(env != nullptr ? env : ".") / ("footscan_bench_" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+double BenchSeconds() {
+  const char* env = std::getenv("FOOTSCAN_BENCH_SECONDS");
+  return env != nullptr ? std::atof(env) : 20.0;
+}
+
+double CpuSeconds() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+void BM_RawDirectWrite(benchmark::State& state) {
+  const auto dir = BenchDir("raw");
+  std::filesystem::create_directories(dir);
+  const size_t block = 8 << 20;
+  const uint64_t total = static_cast<uint64_t>(state.range(0)) << 20;
+  RecordBuffer buffer(block);
+  std::memset(buffer.data(), 0x5A, block);
+  for (auto _ : state) {
+    const int fd = ::open((dir / "raw.bin").c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_DIRECT, 0644);
+    if (fd < 0) {
+      state.SkipWithError("cannot open with O_DIRECT");
+      break;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    for (uint64_t done = 0; done < total; done += block) {
+      if (::pwrite(fd, buffer.data(), block, static_cast<off_t>(done)) != static_cast<ssize_t>(block)) {
+        state.SkipWithError("write failed");
+        break;
+      }
+    }
+    ::fdatasync(fd);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ::close(fd);
+    state.SetIterationTime(s);
+    state.counters["MB_per_s"] = static_cast<double>(total) / s / 1e6;
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(total) * state.iterations());
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_RawDirectWrite)->Arg(4096)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+
+void BM_SessionWriterFlatOut(benchmark::State& state) {
+  const auto dir = BenchDir("flat");
+  const uint64_t total = static_cast<uint64_t>(state.range(0)) << 20;
+  const size_t payload = static_cast<size_t>(kWidth) * kHeight;
+  const uint64_t frames_per_camera = total / kCameras / payload;
+  for (auto _ : state) {
+    std::vector<SessionCamera> cameras;
+    for (int i = 0; i < kCameras; ++i) cameras.push_back({static_cast<camera_id_t>(i), "cam" + std::to_string(i), "", ""});
+    auto writer = SessionWriter::Create(dir, cameras, SessionWriterOptions());
+    if (!writer) {
+      state.SkipWithError(writer.status().ToString().c_str());
+      break;
+    }
+    const double cpu0 = CpuSeconds();
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<std::thread> threads;
+    for (int i = 0; i < kCameras; ++i) {
+      threads.emplace_back([&, i] {
+        RecordBuffer buffer(payload);
+        std::memset(buffer.payload(), i, payload);
+        RecordMeta meta;
+        meta.frame.camera_id = static_cast<camera_id_t>(i);
+        meta.frame.width = kWidth;
+        meta.frame.height = kHeight;
+        meta.frame.stride_bytes = kWidth;
+        meta.frame.bytes_used = payload;
+        for (uint64_t f = 0; f < frames_per_camera; ++f) {
+          meta.frame.sequence = f;
+          meta.frame.pulse_id = f;
+          if (!(*writer)->stream(i).Write(meta, buffer).ok()) return;
+        }
+      });
+    }
+    for (auto& t : threads) t.join();
+    auto manifest = (*writer)->Finalize(FinalizeInput{});
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.SetIterationTime(s);
+    const double frames = static_cast<double>(frames_per_camera * kCameras);
+    state.counters["MB_per_s"] = frames * static_cast<double>(RecordSizeFor(payload)) / s / 1e6;
+    state.counters["cpu_ms_per_frame"] = (CpuSeconds() - cpu0) * 1e3 / frames;
+    state.counters["direct_io"] = (*writer)->stream(0).direct_io_active() ? 1 : 0;
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_SessionWriterFlatOut)->Arg(8192)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+
+// A frame source that costs almost nothing, so the benchmark measures the recorder, not the
+// renderer: it stamps the sequence into the first row and leaves the rest of the buffer as is.
+class StampSource : public SimFrameSource {
+ public:
+  Status Render(const SimFrameRequest& request, const ImageView& out) override {
+    std::memcpy(out.Row(0), &request.sequence, sizeof(request.sequence));
+    return Status::Ok();
+  }
+};
+
+void BM_Recorder12Cameras(benchmark::State& state) {
+  const auto dir = BenchDir("recorder");
+  const double seconds = BenchSeconds();
+  for (auto _ : state) {
+    DefaultBackendOptions backends;
+    backends.aravis = false;
+    auto source = std::make_shared<StampSource>();
+    CaptureConfig config;
+    config.output = dir;
+    config.frame_rate_hz = 60.0;
+    config.duration_s = seconds;
+    config.trigger_uri = "software:";
+    config.trigger.rate_hz = 60.0;
+    config.queue_frames = 24;
+    for (int i = 0; i < kCameras; ++i) {
+      SimCameraSpec spec;
+      spec.name = "cam" + std::to_string(i);
+      spec.source = source;
+      backends.sim_cameras.push_back(spec);
+      CaptureCamera camera;
+      camera.name = spec.name;
+      camera.uri = "sim:" + spec.name;
+      camera.config.camera_id = static_cast<camera_id_t>(i);
+      camera.config.exposure_s = 0.001;
+      camera.config.frame_rate_hz = 60.0;
+      camera.config.trigger_mode = TriggerMode::kSoftware;
+      camera.config.buffer_count = 16;
+      config.cameras.push_back(camera);
+    }
+    CameraManager manager = CameraManager::CreateDefault(backends);
+    Recorder recorder(manager, config);
+    Expected<RecorderSummary> summary = recorder.Run();
+    if (!summary) {
+      state.SkipWithError(summary.status().ToString().c_str());
+      break;
+    }
+    uint64_t frames = 0, drops = 0;
+    for (const auto& c : summary->cameras) {
+      frames += c.frames;
+      drops += c.queue_drops + c.camera_drops;
+    }
+    state.SetIterationTime(summary->duration_s);
+    state.counters["MB_per_s"] = static_cast<double>(summary->bytes_written) / summary->duration_s / 1e6;
+    state.counters["offered_MB_per_s"] = kCameras * 60.0 * kWidth * kHeight / 1e6;
+    state.counters["frames"] = static_cast<double>(frames);
+    state.counters["drops"] = static_cast<double>(drops);
+    state.counters["complete_framesets"] = static_cast<double>(summary->complete_framesets);
+    state.counters["framesets"] = static_cast<double>(summary->framesets);
+    state.counters["cpu_ms_per_frame"] = summary->cpu_s * 1e3 / static_cast<double>(std::max<uint64_t>(frames, 1));
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_Recorder12Cameras)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+
+}  // namespace
+}  // namespace footscan
+
+BENCHMARK_MAIN();
