@@ -1,0 +1,194 @@
+#include "calib/calibrate.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include <fmt/format.h>
+
+#include "calib/view_graph.h"
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/options.h"
+#include "core/progress.h"
+
+namespace footscan {
+namespace {
+
+// Rigid3d from OpenCV's rotation vector and translation.
+Rigid3d FromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
+  Eigen::Vector3d angle_axis;
+  Eigen::Vector3d translation;
+  for (int i = 0; i < 3; ++i) {
+    angle_axis[i] = rvec.at<double>(i);
+    translation[i] = tvec.at<double>(i);
+  }
+  return Rigid3d::FromAngleAxis(angle_axis, translation);
+}
+
+struct CameraInit {
+  BrownConradyIntrinsics intrinsics;
+  double rms_px = 0.0;
+  std::vector<ViewGraphEdge> edges;
+};
+
+// Zhang's initialisation on one camera's views, in each face's own frame (z = 0), and the
+// per-view poses moved to the board's front frame.
+CameraInit InitializeCamera(const CalibrationData& data, int camera_index,
+                            const CalibrateOptions& options) {
+  const RigCamera& camera = data.cameras[camera_index];
+  const std::vector<Eigen::Vector3d> face_corners = BoardCornerPositions(data.board);
+  std::vector<std::vector<cv::Point3f>> object_points;
+  std::vector<std::vector<cv::Point2f>> image_points;
+  std::vector<const CalibrationView*> views;
+  for (const CalibrationView& view : data.views) {
+    if (view.camera_index != camera_index) continue;
+    std::vector<cv::Point3f> object;
+    std::vector<cv::Point2f> image;
+    for (size_t i = 0; i < view.detection.size(); ++i) {
+      const Eigen::Vector3d& corner = face_corners[view.detection.corner_ids[i]];
+      object.emplace_back(static_cast<float>(corner.x()), static_cast<float>(corner.y()), 0.0f);
+      image.emplace_back(static_cast<float>(view.detection.pixels[i].x()),
+                         static_cast<float>(view.detection.pixels[i].y()));
+    }
+    object_points.push_back(std::move(object));
+    image_points.push_back(std::move(image));
+    views.push_back(&view);
+  }
+  if (views.empty()) {
+    throw NotFound(fmt::format("calibration: camera \"{}\" has no usable board detection; check "
+                               "that the board file matches the printed board and that the "
+                               "camera saw it",
+                               camera.name));
+  }
+  cv::Mat camera_matrix = cv::Mat::eye(3, 3, CV_64F);
+  cv::Mat distortion = cv::Mat::zeros(5, 1, CV_64F);
+  int flags = options.init_fix_k3 ? cv::CALIB_FIX_K3 : 0;
+  if (options.use_given_intrinsics && camera.intrinsics.fx > 0.0) {
+    const BrownConradyIntrinsics& k = camera.intrinsics;
+    camera_matrix.at<double>(0, 0) = k.fx;
+    camera_matrix.at<double>(1, 1) = k.fy;
+    camera_matrix.at<double>(0, 2) = k.cx;
+    camera_matrix.at<double>(1, 2) = k.cy;
+    const double coefficients[5] = {k.k1, k.k2, k.p1, k.p2, k.k3};
+    for (int i = 0; i < 5; ++i) distortion.at<double>(i) = coefficients[i];
+    flags |= cv::CALIB_USE_INTRINSIC_GUESS;
+  }
+  std::vector<cv::Mat> rvecs;
+  std::vector<cv::Mat> tvecs;
+  CameraInit init;
+  try {
+    init.rms_px = cv::calibrateCamera(object_points, image_points,
+                                      cv::Size(camera.width, camera.height), camera_matrix,
+                                      distortion, rvecs, tvecs, flags);
+  } catch (const cv::Exception& error) {
+    throw NumericalError(fmt::format("calibration: initial intrinsics of camera \"{}\" failed "
+                                     "({} views): {}; add views with the board tilted",
+                                     camera.name, views.size(), error.what()));
+  }
+  init.intrinsics = BrownConradyIntrinsics{
+      camera_matrix.at<double>(0, 0), camera_matrix.at<double>(1, 1), camera_matrix.at<double>(0, 2),
+      camera_matrix.at<double>(1, 2), distortion.at<double>(0),       distortion.at<double>(1),
+      distortion.at<double>(2),       distortion.at<double>(3),       distortion.at<double>(4)};
+  const Rigid3d back_from_front =
+      data.board.double_sided ? FrontFromBack(data.board).Inverse() : Rigid3d::Identity();
+  for (size_t v = 0; v < views.size(); ++v) {
+    Rigid3d cam_from_front = FromRvecTvec(rvecs[v], tvecs[v]);
+    if (views[v]->detection.face == BoardFace::kBack) cam_from_front = cam_from_front * back_from_front;
+    init.edges.push_back({camera_index, views[v]->frame_index, cam_from_front,
+                          static_cast<int>(views[v]->detection.size())});
+  }
+  return init;
+}
+
+void CheckData(const CalibrationData& data) {
+  data.board.Check();
+  if (data.cameras.empty()) throw InvalidArgument("calibration: no cameras");
+  if (data.views.empty()) {
+    throw NotFound("calibration: the board was not detected in any image; check the board file "
+                   "(type, squares, dictionary) against the printed board");
+  }
+  for (size_t i = 0; i < data.views.size(); ++i) {
+    const CalibrationView& view = data.views[i];
+    if (view.camera_index < 0 || view.camera_index >= static_cast<int>(data.cameras.size()) ||
+        view.frame_index < 0 || view.frame_index >= data.num_frames) {
+      throw InvalidArgument(fmt::format("calibration: view {} has camera {} / frame {} out of "
+                                        "range", i, view.camera_index, view.frame_index));
+    }
+  }
+}
+
+}  // namespace
+
+void CalibrateOptions::Check() const {
+  bundle.Check();
+  OptionChecker check("CalibrateOptions");
+  check.GreaterEqual("world_frame_index", world_frame_index, 0);
+  check.InRange("init_fix_k3", init_fix_k3, 0, 1);
+}
+
+CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptions& options,
+                               ProgressReporter* progress) {
+  options.Check();
+  CheckData(data);
+  const int num_cameras = static_cast<int>(data.cameras.size());
+  CalibrationResult result;
+  BundleInput& input = result.input;
+  input.board = data.board;
+  input.plate = data.plate;
+  input.cameras = data.cameras;
+  std::vector<ViewGraphEdge> edges;
+  std::vector<std::string> names;
+  for (int c = 0; c < num_cameras; ++c) {
+    const CameraInit init = InitializeCamera(data, c, options);
+    input.cameras[c].intrinsics = init.intrinsics;
+    result.init_rms_px += init.rms_px / num_cameras;
+    edges.insert(edges.end(), init.edges.begin(), init.edges.end());
+    names.push_back(data.cameras[c].name);
+    FOOTSCAN_LOG_INFO("calib", "camera {}: initial RMS {:.3f} px over {} views, fx {:.1f}",
+                      data.cameras[c].name, init.rms_px, init.edges.size(), init.intrinsics.fx);
+    if (progress) progress->Advance();
+  }
+  ViewGraphRoot root;
+  if (options.world == WorldFrame::kBoardOnGlass) {
+    const int w = options.world_frame_index;
+    const bool seen = std::any_of(edges.begin(), edges.end(),
+                                  [w](const ViewGraphEdge& edge) { return edge.pose_index == w; });
+    if (w >= data.num_frames || !seen) {
+      throw FailedPrecondition(fmt::format(
+          "calibration: frame {} must show the board lying on the glass (it defines the world "
+          "frame) but no camera detected the board there; pass the right --world-frame",
+          w));
+    }
+    root.pose_index = w;
+    root.world_from_board =
+        BoardLyingOnGlass(data.board, options.world_board_center_xy, options.world_board_yaw_rad);
+    input.fixed_pose = w;
+  } else {
+    root.camera_index = 0;
+    input.fixed_camera = 0;
+  }
+  const ViewGraphInitialization graph =
+      InitializeFromViewGraph(num_cameras, data.num_frames, edges, root, names);
+  for (int c = 0; c < num_cameras; ++c) input.cameras[c].cam_from_world = graph.cam_from_world[c];
+  input.world_from_board.resize(data.num_frames);
+  for (int f = 0; f < data.num_frames; ++f) {
+    input.world_from_board[f] = graph.world_from_board[f].value_or(Rigid3d::Identity());
+  }
+  for (const CalibrationView& view : data.views) {
+    for (size_t i = 0; i < view.detection.size(); ++i) {
+      input.observations.push_back({view.camera_index, view.frame_index, view.detection.face,
+                                    view.detection.corner_ids[i], view.detection.pixels[i]});
+    }
+  }
+  result.bundle = RunBundleAdjustment(input, options.bundle);
+  if (progress) progress->Advance();
+  result.rig.cameras = result.bundle.cameras;
+  result.rig.plate = result.bundle.plate;
+  result.world_from_board = graph.world_from_board;
+  for (int f = 0; f < data.num_frames; ++f) {
+    if (result.world_from_board[f]) result.world_from_board[f] = result.bundle.world_from_board[f];
+  }
+  return result;
+}
+
+}  // namespace footscan
