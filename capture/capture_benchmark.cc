@@ -3,7 +3,7 @@
 //                            the disk's raw rate, measured in the same run.
 //   BM_SessionWriterFlatOut  12 camera streams of 1280x1024 8-bit records written as fast as
 //                            they go (CRC-32C, headers, fallocate, O_DIRECT, fdatasync).
-//   BM_Recorder12Cameras     the whole recorder: 12 sim cameras, 1280x1024 Mono8, 60 fps,
+//   BM_Recorder12Cameras/F   the whole recorder: 12 sim cameras, 1280x1024 Mono8, F fps,
 //                            software trigger, for FOOTSCAN_BENCH_SECONDS (default 20) s;
 //                            reports drops, MB/s and CPU per frame.
 // Files go to FOOTSCAN_BENCH_DIR (default: the current folder) and are deleted afterwards.
@@ -137,16 +137,17 @@ class StampSource : public SimFrameSource {
 void BM_Recorder12Cameras(benchmark::State& state) {
   const auto dir = BenchDir("recorder");
   const double seconds = BenchSeconds();
+  const auto fps = static_cast<double>(state.range(0));
   for (auto _ : state) {
     DefaultBackendOptions backends;
     backends.aravis = false;
     auto source = std::make_shared<StampSource>();
     CaptureConfig config;
     config.output = dir;
-    config.frame_rate_hz = 60.0;
+    config.frame_rate_hz = fps;
     config.duration_s = seconds;
     config.trigger_uri = "software:";
-    config.trigger.rate_hz = 60.0;
+    config.trigger.rate_hz = fps;
     config.queue_frames = 24;
     for (int i = 0; i < kCameras; ++i) {
       SimCameraSpec spec;
@@ -158,7 +159,7 @@ void BM_Recorder12Cameras(benchmark::State& state) {
       camera.uri = "sim:" + spec.name;
       camera.config.camera_id = static_cast<camera_id_t>(i);
       camera.config.exposure_s = 0.001;
-      camera.config.frame_rate_hz = 60.0;
+      camera.config.frame_rate_hz = fps;
       camera.config.trigger_mode = TriggerMode::kSoftware;
       camera.config.buffer_count = 16;
       config.cameras.push_back(camera);
@@ -177,7 +178,7 @@ void BM_Recorder12Cameras(benchmark::State& state) {
     }
     state.SetIterationTime(summary->duration_s);
     state.counters["MB_per_s"] = static_cast<double>(summary->bytes_written) / summary->duration_s / 1e6;
-    state.counters["offered_MB_per_s"] = kCameras * 60.0 * kWidth * kHeight / 1e6;
+    state.counters["offered_MB_per_s"] = kCameras * fps * kWidth * kHeight / 1e6;
     state.counters["frames"] = static_cast<double>(frames);
     state.counters["drops"] = static_cast<double>(drops);
     state.counters["complete_framesets"] = static_cast<double>(summary->complete_framesets);
@@ -186,7 +187,7 @@ void BM_Recorder12Cameras(benchmark::State& state) {
   }
   std::filesystem::remove_all(dir);
 }
-BENCHMARK(BM_Recorder12Cameras)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_Recorder12Cameras)->Arg(60)->Arg(30)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
 }  // namespace
 }  // namespace footscan
