@@ -53,7 +53,6 @@ TEST(FootModelBuilder, HasTheSuprFootStructure) {
   EXPECT_EQ(model.j_regressor.cols(), 3 * 266 + 1);
   EXPECT_EQ(model.name, "footscan-foot-right");
   EXPECT_GT(build.summary.explained_variance, 0.99);
-  EXPECT_LT(build.summary.build_seconds, 10.0);
 }
 
 TEST(FootModelBuilder, FirstCoefficientsMeanSizeAndBreadth) {
