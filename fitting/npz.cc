@@ -530,12 +530,26 @@ NpyArray NpzReader::Read(const std::string& key) const {
                               prefix.header_length);
   const NpyHeader header = HeaderParser(text, file, member).Parse();
   bool swap = false;
-  const NpyDtype dtype = ParseDescr(header.descr, swap, file, member);
-  CheckedElementCount(header, NpyDtypeSize(dtype), stat.size - data_offset, data_offset, file,
-                      member);
-  bytes.resize(stat.size);
-  read_exactly(bytes.data() + data_offset, stat.size - data_offset, data_offset);
-  return ParseNpy(bytes, file, key);
+  NpyArray array;
+  array.dtype = ParseDescr(header.descr, swap, file, member);
+  array.shape = header.shape;
+  const int element_size = NpyDtypeSize(array.dtype);
+  CheckedElementCount(header, element_size, stat.size - data_offset, data_offset, file, member);
+  // Validated: the data is exactly the rest of the member; read it in place.
+  array.data.resize(stat.size - data_offset);
+  read_exactly(array.data.data(), array.data.size(), data_offset);
+  // Reading past the end lets libzip check the CRC and reports data beyond the declared size.
+  uint8_t extra;
+  if (zip_fread(handle, &extra, 1) != 0) {
+    throw ParseError(file, member,
+                     fmt::format("byte offset {}: corrupt member (CRC or size mismatch: {})",
+                                 stat.size, zip_file_strerror(handle)));
+  }
+  if (swap) SwapBytes(array.data, element_size);
+  if (header.fortran_order && array.shape.size() > 1) {
+    array.data = FortranToC(array.data, array.shape, element_size);
+  }
+  return array;
 }
 
 // ---------------------------------------------------------------------------------------
