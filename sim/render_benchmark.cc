@@ -1,0 +1,103 @@
+// Renderer speed: primary rays per second per core, and a full frameset of the lab rig
+// (12 cameras, 1280 x 1024) at the default sampling, on the demo foot scene.
+//   build/<dir>/bench/render_benchmark [--contact_sheet=docs/images/render-contact-sheet.png]
+// With --contact_sheet the binary first renders one frameset and writes its contact sheet.
+#include <benchmark/benchmark.h>
+
+#include <cstring>
+#include <string>
+
+#include "calib/example_rigs.h"
+#include "core/image.h"
+#include "core/parallel.h"
+#include "sim/render.h"
+#include "sim/render_contact_sheet.h"
+#include "sim/render_demo_scene.h"
+
+namespace footscan {
+namespace {
+
+const Rig& LabRig() {
+  static const Rig rig = MakeExampleLabRig();
+  return rig;
+}
+
+const Scene& DemoScene() {
+  static const Scene scene = MakeRenderDemoScene(LabRig());
+  return scene;
+}
+
+// Primary rays only: one sample per pixel, no ground truth, no projectors, one thread; every
+// camera of the rig, so the mix of foot, glass and background rays is the frameset's.
+void BM_PrimaryRaysOneCore(benchmark::State& state) {
+  SetNumThreads(1);
+  Scene scene = DemoScene();
+  scene.projectors.clear();
+  RenderOptions options;
+  options.samples_per_axis = 1;
+  options.ground_truth = false;
+  options.sensor.noise = false;
+  size_t rays = 0;
+  for (auto _ : state) {
+    const FramesetRender frameset = RenderFrameset(scene, LabRig(), options);
+    rays += frameset.summary.primary_rays;
+    benchmark::DoNotOptimize(frameset.cameras.data());
+  }
+  state.counters["primary_rays_per_s"] =
+      benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+  SetNumThreads(0);
+}
+BENCHMARK(BM_PrimaryRaysOneCore)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+// The full frameset as the simulator renders it: projectors with shadows, ground truth,
+// noise; samples_per_axis from the argument (2 = the default, 4 samples per pixel).
+void BM_FramesetTwoCores(benchmark::State& state) {
+  SetNumThreads(2);
+  RenderOptions options;
+  options.samples_per_axis = static_cast<int>(state.range(0));
+  size_t primary = 0, shadow = 0;
+  for (auto _ : state) {
+    const FramesetRender frameset = RenderFrameset(DemoScene(), LabRig(), options);
+    primary += frameset.summary.primary_rays;
+    shadow += frameset.summary.shadow_rays;
+    benchmark::DoNotOptimize(frameset.cameras.data());
+  }
+  state.counters["primary_rays_per_s"] =
+      benchmark::Counter(static_cast<double>(primary), benchmark::Counter::kIsRate);
+  state.counters["shadow_rays_per_s"] =
+      benchmark::Counter(static_cast<double>(shadow), benchmark::Counter::kIsRate);
+  SetNumThreads(0);
+}
+BENCHMARK(BM_FramesetTwoCores)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
+
+void WriteContactSheet(const std::string& path) {
+  RenderOptions options;
+  const FramesetRender frameset = RenderFrameset(DemoScene(), LabRig(), options);
+  WriteImage(path, MakeContactSheet(frameset, 4, 0.25));
+}
+
+}  // namespace
+}  // namespace footscan
+
+int main(int argc, char** argv) {
+  constexpr const char* kFlag = "--contact_sheet=";
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], kFlag, std::strlen(kFlag)) == 0) {
+      footscan::WriteContactSheet(argv[i] + std::strlen(kFlag));
+      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
+      --argc;
+      --i;
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
