@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "core/error.h"
 #include "core/logging.h"
@@ -214,15 +215,27 @@ SuprModel LoadSuprModel(const std::filesystem::path& path) {
   model.parents = ParentsFromKintree(kintree, nj, file);
   model.j_regressor = ReadRegressor(reader, nv, nj);
   model.faces = FacesFromArray(f, nv, file);
-  if (reader.Has("joint_names")) {
-    model.joint_names = SplitLines(BytesToString(reader.Read("joint_names")));
+  // Optional UTF-8 text keys written by footscan; other writers' versions are skipped.
+  auto text = [&](const std::string& key) -> std::optional<std::string> {
+    if (!reader.Has(key)) return std::nullopt;
+    try {
+      const NpyArray array = reader.Read(key);
+      if (array.dtype == NpyDtype::kUInt8 && array.shape.size() == 1) return BytesToString(array);
+    } catch (const ParseError&) {
+    }
+    FOOTSCAN_LOG_WARN("fitting", "{}: ignoring key '{}' (expected a 1-D uint8 UTF-8 array)", file,
+                      key);
+    return std::nullopt;
+  };
+  if (const auto names = text("joint_names")) {
+    model.joint_names = SplitLines(*names);
     if (static_cast<int64_t>(model.joint_names.size()) != nj) {
       throw ParseError(file, "joint_names",
                        fmt::format("{} names, expected one per joint ({})",
                                    model.joint_names.size(), nj));
     }
   }
-  if (reader.Has("name")) model.name = BytesToString(reader.Read("name"));
+  if (const auto name = text("name")) model.name = *name;
   const double worst_sum =
       (model.weights.rowwise().sum().array() - 1.0).abs().maxCoeff();
   if (worst_sum > 1e-4) {
@@ -265,6 +278,13 @@ void ValidateSuprModel(const SuprModel& model, const std::string& context) {
   }
   if (!model.joint_names.empty() && static_cast<long>(model.joint_names.size()) != nj) {
     fail("joint_names", fmt::format("has {} names for {} joints", model.joint_names.size(), nj));
+  }
+  for (size_t j = 0; j < model.joint_names.size(); ++j) {
+    const std::string& n = model.joint_names[j];
+    if (n.empty() || n.find('\n') != std::string::npos) {
+      fail("joint_names", fmt::format("[{}] = '{}': names must be non-empty, without newlines", j,
+                                      n));
+    }
   }
 }
 
