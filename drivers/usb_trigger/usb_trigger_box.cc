@@ -219,8 +219,9 @@ class UsbTriggerBackend final : public TriggerBackend {
           infos.push_back(box->info());
           return false;
         });
-    if (!none && none.status().code() != StatusCode::kNotFound && infos.empty()) {
-      return none.status();
+    // No USB at all (a container without /dev/bus/usb) simply means no boxes.
+    if (!none && none.status().code() != StatusCode::kNotFound) {
+      FOOTSCAN_LOG_WARN("drivers", "usb-trigger: {}", none.status().ToString());
     }
     return infos;
   }

@@ -78,6 +78,12 @@ int FakeV4l2::mapped_buffers(const std::string& path) const {
   return n;
 }
 
+std::pair<int, int> FakeV4l2::exposure(const std::string& path) const {
+  std::lock_guard lock(mutex_);
+  const Device& device = devices_.at(path);
+  return {device.exposure_auto, device.exposure_absolute};
+}
+
 uint64_t FakeV4l2::frames_produced(const std::string& path) const {
   std::lock_guard lock(mutex_);
   return devices_.at(path).produced;
@@ -278,8 +284,56 @@ int FakeV4l2::FormatIoctl(Device& device, unsigned long request, void* arg) {
       tpf.denominator = static_cast<uint32_t>(std::lround(device.rate_hz * 1000));
       return 0;
     }
+    case VIDIOC_QUERYCTRL:
+    case VIDIOC_G_CTRL:
+    case VIDIOC_S_CTRL: return ControlIoctl(device, request, arg);
     default: return Fail(ENOTTY);
   }
+}
+
+int FakeV4l2::ControlIoctl(Device& device, unsigned long request, void* arg) {
+  if (!device.spec.exposure_control) return Fail(EINVAL);
+  if (request == VIDIOC_QUERYCTRL) {
+    auto& query = *static_cast<v4l2_queryctrl*>(arg);
+    const uint32_t id = query.id;
+    std::memset(&query, 0, sizeof(query));
+    query.id = id;
+    if (id == V4L2_CID_EXPOSURE_AUTO) {
+      query.type = V4L2_CTRL_TYPE_MENU;
+      CopyString(query.name, sizeof(query.name), "Auto Exposure");
+      query.minimum = 0;
+      query.maximum = 3;
+      query.step = 1;
+      query.default_value = 3;
+    } else if (id == V4L2_CID_EXPOSURE_ABSOLUTE) {
+      query.type = V4L2_CTRL_TYPE_INTEGER;
+      CopyString(query.name, sizeof(query.name), "Exposure Time, Absolute");
+      query.minimum = device.spec.exposure_min;
+      query.maximum = device.spec.exposure_max;
+      query.step = 1;
+      query.default_value = 156;
+    } else {
+      return Fail(EINVAL);
+    }
+    return 0;
+  }
+  auto& control = *static_cast<v4l2_control*>(arg);
+  int* value = control.id == V4L2_CID_EXPOSURE_AUTO       ? &device.exposure_auto
+               : control.id == V4L2_CID_EXPOSURE_ABSOLUTE ? &device.exposure_absolute
+                                                          : nullptr;
+  if (value == nullptr) return Fail(EINVAL);
+  if (request == VIDIOC_G_CTRL) {
+    control.value = *value;
+    return 0;
+  }
+  if (control.id == V4L2_CID_EXPOSURE_AUTO && (control.value < 0 || control.value > 3)) {
+    return Fail(ERANGE);
+  }
+  if (control.id == V4L2_CID_EXPOSURE_ABSOLUTE) {
+    control.value = std::clamp(control.value, device.spec.exposure_min, device.spec.exposure_max);
+  }
+  *value = control.value;
+  return 0;
 }
 
 int FakeV4l2::ReqBufs(int fd, Device& device, v4l2_requestbuffers& request) {

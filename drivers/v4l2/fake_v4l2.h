@@ -14,6 +14,8 @@
 //     sequence numbers that keep counting when no buffer is queued (so drops show as gaps),
 //     CLOCK_MONOTONIC timestamps flagged V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC, and pixels made
 //     from the sequence number (GREY, YUYV, or a JPEG for MJPG);
+//   - VIDIOC_QUERYCTRL / G_CTRL / S_CTRL for V4L2_CID_EXPOSURE_AUTO (manual = 1) and
+//     V4L2_CID_EXPOSURE_ABSOLUTE (clamped to its range; EINVAL for other controls);
 //   - poll(): POLLIN when a buffer is done, POLLERR when not streaming or unplugged;
 //   - after Unplug(), every call on the device's fds fails with ENODEV.
 // Thread-safe: the backend's acquisition thread and the test may call it concurrently.
@@ -52,6 +54,9 @@ struct FakeV4l2CameraSpec {
   };
   std::vector<double> frame_rates_hz = {30.0, 60.0, 120.0};  // discrete, any order
   bool capture = true;  // false: a UVC metadata node (no V4L2_CAP_VIDEO_CAPTURE)
+  bool exposure_control = true;  // offers V4L2_CID_EXPOSURE_AUTO / _ABSOLUTE (100 us units)
+  int exposure_min = 3;          // V4L2_CID_EXPOSURE_ABSOLUTE range, 100 us units
+  int exposure_max = 2047;
 };
 
 class FakeV4l2 final : public V4l2Syscalls {
@@ -64,6 +69,8 @@ class FakeV4l2 final : public V4l2Syscalls {
   void Unplug(const std::string& path);                 // ENODEV from now on
   int open_fds() const;
   int mapped_buffers(const std::string& path) const;
+  // Current V4L2_CID_EXPOSURE_AUTO and V4L2_CID_EXPOSURE_ABSOLUTE values.
+  std::pair<int, int> exposure(const std::string& path) const;
   uint64_t frames_produced(const std::string& path) const;
 
   int Open(const std::string& path, int flags) override;
@@ -87,6 +94,8 @@ class FakeV4l2 final : public V4l2Syscalls {
     FakeV4l2CameraSpec spec;
     v4l2_pix_format format{};
     double rate_hz = 30.0;
+    int exposure_auto = 3;       // V4L2_EXPOSURE_APERTURE_PRIORITY, the UVC default
+    int exposure_absolute = 156;  // 15.6 ms
     std::vector<Buffer> buffers;
     int owner_fd = -1;  // the fd whose REQBUFS allocated the buffers
     std::deque<int> queued;
@@ -113,6 +122,7 @@ class FakeV4l2 final : public V4l2Syscalls {
                   unsigned long request, v4l2_buffer& buffer);
   int ReqBufs(int fd, Device& device, v4l2_requestbuffers& request);
   int FormatIoctl(Device& device, unsigned long request, void* arg);
+  int ControlIoctl(Device& device, unsigned long request, void* arg);
 
   mutable std::mutex mutex_;
   std::condition_variable changed_;

@@ -11,6 +11,7 @@
 #include <functional>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "drivers/camera.h"
 #include "drivers/v4l2/fake_v4l2.h"
@@ -29,7 +30,8 @@ class RecordingSink final : public FrameSink {
  public:
   void OnFrame(Frame frame) override {
     std::lock_guard lock(mutex_);
-    frames.push_back(std::move(frame));
+    metadata.push_back(frame.metadata());
+    if (keep_frames) frames.push_back(std::move(frame));  // else the buffer goes back now
     changed_.notify_all();
   }
   void OnFrameDropped(bool buffer_underrun) override {
@@ -45,7 +47,7 @@ class RecordingSink final : public FrameSink {
   }
   bool WaitFrames(size_t n, std::chrono::milliseconds timeout = 3000ms) {
     std::unique_lock lock(mutex_);
-    return changed_.wait_for(lock, timeout, [&] { return frames.size() >= n; });
+    return changed_.wait_for(lock, timeout, [&] { return metadata.size() >= n; });
   }
   bool WaitDisconnect() {
     std::unique_lock lock(mutex_);
@@ -54,7 +56,9 @@ class RecordingSink final : public FrameSink {
 
   std::mutex mutex_;
   std::condition_variable changed_;
+  bool keep_frames = true;
   std::vector<Frame> frames;
+  std::vector<FrameMetadata> metadata;
   int drops = 0;
   int underruns = 0;
   int disconnects = 0;
@@ -133,6 +137,17 @@ TEST_F(V4l2BackendTest, ValidateAdjustsToTheDevice) {
   EXPECT_EQ(config.roi, (Roi{0, 0, 640, 480}));
   EXPECT_DOUBLE_EQ(config.frame_rate_hz, 60.0);
   EXPECT_EQ((*device)->Validate(config).status, ConfigurationStatus::kValid);
+
+  CameraConfiguration exposure;  // V4L2 exposure counts 100 us, range 3..2047
+  exposure.exposure_s = 0.00503;
+  ValidationResult rounded = (*device)->Validate(exposure);
+  EXPECT_EQ(rounded.status, ConfigurationStatus::kAdjusted);
+  EXPECT_NEAR(exposure.exposure_s, 0.0050, 1e-12);
+  exposure.exposure_s = 1.0;
+  (void)(*device)->Validate(exposure);
+  EXPECT_NEAR(exposure.exposure_s, 0.2047, 1e-12);
+  ASSERT_TRUE((*device)->Configure(exposure).ok());
+  EXPECT_EQ(fake_->exposure("/dev/video0"), std::make_pair(int(V4L2_EXPOSURE_MANUAL), 2047));
 
   CameraConfiguration full;  // roi 0x0: the largest frame size
   (void)(*device)->Validate(full);
@@ -281,27 +296,47 @@ TEST_F(V4l2BackendTest, WorksThroughTheGenericCamera) {
   EXPECT_EQ(fake_->open_fds(), 0);
 }
 
-TEST_F(V4l2BackendTest, CountsSequenceGapsAndUnderrunsAsDrops) {
+TEST_F(V4l2BackendTest, CountsSequenceGapsAsDrops) {
   std::unique_ptr<CameraDevice> device = OpenConfigured(PixelFormat::kMono8, 320, 240, 120.0);
   ASSERT_NE(device, nullptr);
-  auto pool = BufferPool::Create(3, device->PayloadBytes());
+  auto pool = BufferPool::Create(4, device->PayloadBytes());
   RecordingSink sink;
+  sink.keep_frames = false;
   ASSERT_TRUE(device->Start(pool, sink).ok());
   ASSERT_TRUE(sink.WaitFrames(1));
   fake_->DropFrames("/dev/video0", 5);
   fake_->MarkNextFrameError("/dev/video0");
-  // The sink keeps every frame, so the pool of 3 runs dry: later frames are underruns.
-  std::this_thread::sleep_for(150ms);
+  const size_t before = sink.metadata.size();
+  ASSERT_TRUE(sink.WaitFrames(before + 8));
   ASSERT_TRUE(device->Stop().ok());
   std::lock_guard lock(sink.mutex_);
-  EXPECT_EQ(sink.frames.size(), 3u);
-  EXPECT_EQ(sink.drops, 5);
-  EXPECT_GT(sink.underruns, 0);
+  // Every gap in the delivered sequence numbers is reported as drops, exactly; the 5 lost
+  // frames are among them (a loaded machine may add gaps when the thread falls behind).
+  uint64_t gaps = 0;
   bool saw_error = false;
-  for (const Frame& f : sink.frames) saw_error |= f.metadata().status == FrameStatus::kError;
+  for (size_t i = 0; i < sink.metadata.size(); ++i) {
+    saw_error |= sink.metadata[i].status == FrameStatus::kError;
+    if (i > 0) gaps += sink.metadata[i].device_frame_id - sink.metadata[i - 1].device_frame_id - 1;
+  }
+  EXPECT_EQ(static_cast<uint64_t>(sink.drops), gaps);
+  EXPECT_GE(sink.drops, 5);
   EXPECT_TRUE(saw_error);
-  EXPECT_EQ(sink.frames[1].metadata().device_frame_id - sink.frames[0].metadata().device_frame_id,
-            6u);
+  EXPECT_EQ(sink.underruns, 0);
+}
+
+TEST_F(V4l2BackendTest, CountsAnEmptyPoolAsUnderruns) {
+  std::unique_ptr<CameraDevice> device = OpenConfigured(PixelFormat::kMono8, 320, 240, 120.0);
+  ASSERT_NE(device, nullptr);
+  auto pool = BufferPool::Create(2, device->PayloadBytes());
+  RecordingSink sink;  // keeps every frame: the pool of 2 runs dry
+  ASSERT_TRUE(device->Start(pool, sink).ok());
+  ASSERT_TRUE(sink.WaitFrames(2));
+  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(device->Stop().ok());
+  std::lock_guard lock(sink.mutex_);
+  EXPECT_EQ(sink.frames.size(), 2u);
+  EXPECT_GT(sink.underruns, 0);
+  EXPECT_EQ(pool->FreeCount(), 0u);
 }
 
 TEST_F(V4l2BackendTest, UnplugDisconnects) {

@@ -16,6 +16,8 @@
 namespace footscan::v4l2 {
 namespace {
 
+constexpr double kExposureUnitS = 100e-6;  // V4L2_CID_EXPOSURE_ABSOLUTE counts 100 us
+
 std::string Text(const uint8_t* bytes, size_t size) {
   return std::string(reinterpret_cast<const char*>(bytes), strnlen(reinterpret_cast<const char*>(bytes), size));
 }
@@ -83,6 +85,12 @@ Status V4l2Device::ReadCapabilities() {
         break;
       }
     }
+  }
+  v4l2_queryctrl exposure{};
+  exposure.id = V4L2_CID_EXPOSURE_ABSOLUTE;
+  if (sys_->Ioctl(fd_, VIDIOC_QUERYCTRL, &exposure) == 0 &&
+      !(exposure.flags & V4L2_CTRL_FLAG_DISABLED)) {
+    exposure_ = exposure;
   }
   const std::string driver = Text(cap.driver, sizeof(cap.driver));
   info_.uri = "v4l2:" + path_;
@@ -176,6 +184,18 @@ ValidationResult V4l2Device::Validate(CameraConfiguration& config) const {
   }
   config.roi.width = best.first;
   config.roi.height = best.second;
+  if (exposure_) {
+    const int step = std::max(exposure_->step, 1);
+    long units = std::lround(config.exposure_s / kExposureUnitS / step) * step;
+    units = std::clamp<long>(units, exposure_->minimum, exposure_->maximum);
+    const double exposure_s = units * kExposureUnitS;
+    if (std::abs(exposure_s - config.exposure_s) > 1e-9) {
+      adjust(fmt::format("exposure_s: {} -> {} (V4L2 exposure range {}..{} s, step {} s)",
+                         config.exposure_s, exposure_s, exposure_->minimum * kExposureUnitS,
+                         exposure_->maximum * kExposureUnitS, step * kExposureUnitS));
+      config.exposure_s = exposure_s;
+    }
+  }
   const std::vector<double> rates = FrameRates(fourcc, best.first, best.second);
   if (!rates.empty()) {
     const double wanted = config.frame_rate_hz;
@@ -212,9 +232,23 @@ Status V4l2Device::Configure(const CameraConfiguration& config) {
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   parm.parm.capture.timeperframe = {1000, static_cast<uint32_t>(std::lround(config.frame_rate_hz * 1000))};
   if (sys_->Ioctl(fd_, VIDIOC_S_PARM, &parm) < 0 && errno != ENOTTY) return Errno("VIDIOC_S_PARM");
+  if (exposure_) {
+    if (Status s = SetExposure(config.exposure_s); !s.ok()) return s;
+  }
   format_ = format.fmt.pix;
   config_ = config;
   configured_ = true;
+  return Status::Ok();
+}
+
+Status V4l2Device::SetExposure(double exposure_s) {
+  v4l2_control manual{V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_MANUAL};
+  if (sys_->Ioctl(fd_, VIDIOC_S_CTRL, &manual) < 0 && errno != EINVAL) {
+    return Errno("VIDIOC_S_CTRL(EXPOSURE_AUTO = manual)");
+  }
+  v4l2_control absolute{V4L2_CID_EXPOSURE_ABSOLUTE,
+                        static_cast<int32_t>(std::lround(exposure_s / kExposureUnitS))};
+  if (sys_->Ioctl(fd_, VIDIOC_S_CTRL, &absolute) < 0) return Errno("VIDIOC_S_CTRL(EXPOSURE_ABSOLUTE)");
   return Status::Ok();
 }
 

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -44,6 +45,7 @@ class V4l2Device final : public CameraDevice {
   Status Errno(std::string_view call) const;  // status from errno, naming the device
   uint32_t ChooseFourcc(PixelFormat format) const;
   std::vector<double> FrameRates(uint32_t fourcc, int width, int height) const;
+  Status SetExposure(double exposure_s);
   Status MapBuffers();
   void UnmapBuffers();
   void AcquisitionLoop();
@@ -57,6 +59,7 @@ class V4l2Device final : public CameraDevice {
   int device_buffers_;
   CameraInfo info_;
   std::map<uint32_t, std::vector<std::pair<int, int>>> sizes_;  // fourcc -> discrete sizes
+  std::optional<v4l2_queryctrl> exposure_;  // V4L2_CID_EXPOSURE_ABSOLUTE, if offered
 
   CameraConfiguration config_;
   v4l2_pix_format format_{};  // what S_FMT settled on
