@@ -47,10 +47,10 @@ CaptureCamera ParseCamera(const JsonReader& c, camera_id_t default_id, const Cap
   if (config.buffer_count < 2 || config.buffer_count > 256) c.Fail("buffer_count", "expected 2..256");
   config.trigger_line = c.GetOr<std::string>("trigger_line", "");
   config.packet_size_bytes = c.GetOr<int>("packet_size_bytes", 0);
-  config.frame_rate_hz = cfg.frame_rate_hz;
   config.trigger_mode = cfg.trigger_uri.empty()             ? TriggerMode::kFreeRun
                         : cfg.trigger_uri.rfind("software:", 0) == 0 ? TriggerMode::kSoftware
                                                             : TriggerMode::kHardware;
+  config.frame_rate_hz = cfg.frame_rate_hz;
   return camera;
 }
 

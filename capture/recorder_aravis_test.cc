@@ -14,7 +14,7 @@ namespace footscan {
 namespace {
 
 constexpr int kCameras = 4;
-constexpr uint64_t kFrames = 30;
+constexpr uint64_t kFrames = 20;
 
 std::string AddressOf(int i) { return "127.0.0." + std::to_string(i + 2); }
 
@@ -37,9 +37,11 @@ TEST(RecorderAravisTest, FourFakeGigECamerasGiveCompleteFramesets) {
       cameras.push_back({{"name", "gige" + std::to_string(i)}, {"uri", "aravis:" + AddressOf(i)},
                          {"roi", {0, 0, 256, 128}}, {"exposure_s", 0.001}});
     }
-    // The fake camera takes software triggers at its frame clock; 10 Hz leaves it slack.
+    // The fake camera latches a software trigger and emits the frame on its next 25 Hz frame
+    // clock tick; two triggers within one tick become one frame, uncounted. At 5 Hz a tick
+    // would have to be late by 200 ms (a badly overloaded machine) to lose one.
     const nlohmann::json doc = {{"version", 1}, {"output", (dir.path() / "s").string()},
-                                {"frame_rate_hz", 10.0}, {"frame_count", kFrames},
+                                {"frame_rate_hz", 5.0}, {"frame_count", kFrames},
                                 {"duration_s", 15.0}, {"trigger", {{"uri", "software:"}}},
                                 {"cameras", cameras},
                                 {"writer", {{"preallocate_bytes", 4 << 20}}}};
@@ -57,6 +59,13 @@ TEST(RecorderAravisTest, FourFakeGigECamerasGiveCompleteFramesets) {
     }
     Expected<SessionReader> reader = SessionReader::Open(dir.path() / "s");
     ASSERT_TRUE(reader) << reader.status().ToString();
+    for (size_t i = 0; i < reader->num_framesets(); ++i) {
+      const FramesetEntry& set = reader->frameset_entry(i);
+      for (size_t slot = 0; slot < set.frames.size(); ++slot) {
+        EXPECT_NE(set.frames[slot], kMissingFrame)
+            << "pulse " << set.pulse_id << " missing from camera " << slot;
+      }
+    }
     Expected<Frameset> last = reader->ReadFrameset(kFrames - 1);
     ASSERT_TRUE(last) << last.status().ToString();
     EXPECT_EQ(last->pulse_id, kFrames - 1);
