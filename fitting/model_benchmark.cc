@@ -9,6 +9,8 @@
 #include <random>
 
 #include "core/parallel.h"
+#include "fitting/foot_model_builder.h"
+#include "fitting/subdivision.h"
 #include "fitting/supr_forward.h"
 #include "fitting/supr_test_models.h"
 
@@ -91,6 +93,49 @@ void BM_TemplateForwardJet(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TemplateForwardJet)->Unit(benchmark::kMillisecond);
+
+// The project's own foot model (foot_model_builder.h), built once.
+const SuprModel& FootModel() {
+  static const SuprModel model = BuildFootModel().model;
+  return model;
+}
+
+// The 266-vertex foot, new pose and shape every call.
+void BM_FootModel(benchmark::State& state) {
+  const SuprModel& model = FootModel();
+  const SuprEvaluator evaluator(model);
+  const std::vector<SuprParams> frames = Frames(model, 64, model.num_shape_coeffs());
+  SuprWorkspace workspace;
+  SuprOutput output;
+  size_t i = 0;
+  for (auto _ : state) {
+    evaluator.Evaluate(frames[i++ % frames.size()], workspace, output);
+    benchmark::DoNotOptimize(output.vertices.data());
+  }
+  state.counters["B"] = model.num_shape_coeffs();
+}
+BENCHMARK(BM_FootModel)->Unit(benchmark::kMicrosecond);
+
+// The smooth companion: coarse pass, then fine = fine_from_coarse * vertices (subdivision.h).
+// arg: Loop levels (2: 4,151 vertices, 3: 16,541).
+void BM_FootModelSubdivided(benchmark::State& state) {
+  const SuprModel& model = FootModel();
+  const SuprEvaluator evaluator(model);
+  const SubdivisionMap map =
+      BuildLoopSubdivision(model.faces, model.num_vertices(), static_cast<int>(state.range(0)));
+  const std::vector<SuprParams> frames = Frames(model, 64, model.num_shape_coeffs());
+  SuprWorkspace workspace;
+  SuprOutput output;
+  VertexMatrix fine(map.num_fine_vertices(), 3);
+  size_t i = 0;
+  for (auto _ : state) {
+    evaluator.Evaluate(frames[i++ % frames.size()], workspace, output);
+    fine.noalias() = map.fine_from_coarse * output.vertices;
+    benchmark::DoNotOptimize(fine.data());
+  }
+  state.counters["fine_vertices"] = map.num_fine_vertices();
+}
+BENCHMARK(BM_FootModelSubdivided)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 // Many frames through EvaluateBatch (all threads the process may use).
 void BM_Batch(benchmark::State& state) {
