@@ -1,5 +1,6 @@
 #include "calib/pinhole_camera.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 
@@ -80,6 +81,8 @@ TEST(PinholeCamera, AgreesWithOpenCvProjectPointsTo1e9Px) {
       max_error_px = std::max(max_error_px, (pixel - Eigen::Vector2d(expected[i].x, expected[i].y)).norm());
     }
     EXPECT_LT(max_error_px, 1e-9) << "k1 = " << intrinsics.k1;
+    RecordProperty("max_error_vs_opencv_px_k1_" + std::to_string(intrinsics.k1),
+                   fmt::format("{:.3g}", max_error_px));
   }
 }
 
@@ -97,6 +100,8 @@ TEST(PinholeCamera, UnprojectThenProjectRoundTripsTo1e9PxOverTheWholeImage) {
       max_error_px = std::max(max_error_px, (result.pixel - pixel).norm());
     }
     EXPECT_LT(max_error_px, 1e-9) << "k1 = " << intrinsics.k1;
+    RecordProperty("max_round_trip_error_px_k1_" + std::to_string(intrinsics.k1),
+                   fmt::format("{:.3g}", max_error_px));
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/numeric_diff_cost_function.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -97,6 +98,9 @@ TEST(RefractiveCamera, ForwardAndBackProjectionRoundTripTo1e9Px) {
       }
     }
     EXPECT_LT(max_error_px, 1e-9);
+    RecordProperty(plate.offset_m == 0.0 ? "max_round_trip_error_px_level_plate"
+                                         : "max_round_trip_error_px_tilted_plate",
+                   fmt::format("{:.3g}", max_error_px));
   }
 }
 
@@ -135,13 +139,17 @@ TEST(RefractiveCamera, ForwardProjectionAgreesWithBruteForceRaySearch) {
   const RefractiveCamera camera = LabRefractiveCamera();
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> x(-0.12, 0.12), y(-0.06, 0.06), z(0.0, 0.1);
+  double max_error_px = 0.0;
   for (int i = 0; i < 12; ++i) {
     const Eigen::Vector3d point(x(rng), y(rng), i == 0 ? 0.0 : z(rng));
     const ProjectionResult result = camera.Project(point);
     ASSERT_TRUE(result.ok());
     ASSERT_TRUE(camera.pinhole().InImage(result.pixel, 8.0)) << result.pixel.transpose();
-    EXPECT_LT((BruteForcePixel(camera, point) - result.pixel).norm(), 1e-6) << point.transpose();
+    const double error_px = (BruteForcePixel(camera, point) - result.pixel).norm();
+    EXPECT_LT(error_px, 1e-6) << point.transpose();
+    max_error_px = std::max(max_error_px, error_px);
   }
+  RecordProperty("max_error_vs_brute_force_px", fmt::format("{:.3g}", max_error_px));
 }
 
 TEST(RefractiveCamera, DerivativesMatchNumericDifferentiation) {
