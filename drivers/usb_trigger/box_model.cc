@@ -43,8 +43,10 @@ Frame TriggerBoxModel::Handle(const Frame& command, uint64_t now_ns) {
     return MakeNak(seq, type, NakCode::kBadLength);
   }
   switch (command.type) {
-    case MessageType::kGetInfo: return MakeInfo(seq, info_);
-    case MessageType::kGetStatus: return MakeStatus(seq, StatusAt(now_ns));
+    case MessageType::kGetInfo:
+      return MakeInfo(seq, info_);
+    case MessageType::kGetStatus:
+      return MakeStatus(seq, StatusAt(now_ns));
     case MessageType::kSetRate:
       return HandleSetValue(command, period_ns_, info_.min_period_ns, info_.max_period_ns);
     case MessageType::kSetPulseWidth:
@@ -68,7 +70,8 @@ Frame TriggerBoxModel::Handle(const Frame& command, uint64_t now_ns) {
       if (state_ == BoxState::kIdle) return MakeNak(seq, type, NakCode::kWrongState);
       state_ = BoxState::kIdle;
       return MakeAck(seq, command.type);
-    default: return MakeNak(seq, type, NakCode::kUnknownMessage);
+    default:
+      return MakeNak(seq, type, NakCode::kUnknownMessage);
   }
 }
 

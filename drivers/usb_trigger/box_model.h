@@ -12,13 +12,13 @@
 // Time is passed in explicitly (nanoseconds of the box clock), so the model is deterministic.
 #pragma once
 
+#include "drivers/usb_trigger/protocol.h"
+
 #include <cstdint>
 #include <deque>
 #include <optional>
 #include <span>
 #include <vector>
-
-#include "drivers/usb_trigger/protocol.h"
 
 namespace footscan::usb_trigger {
 

@@ -1,7 +1,7 @@
-#include <fmt/format.h>
-
 #include "core/logging.h"
 #include "drivers/usb_trigger/internal/box_impl.h"
+
+#include <fmt/format.h>
 
 namespace footscan::usb_trigger::internal {
 namespace {
@@ -32,7 +32,8 @@ Status BoxImpl::Initialize() {
     for (int i = 0; i < options_.pulse_transfers; ++i) transfers_.push_back({this, Kind::kPulseIn});
     for (Transfer& t : transfers_) {
       t.transfer = libusb_alloc_transfer(0);
-      if (t.transfer == nullptr) return Status(StatusCode::kResourceExhausted, "libusb_alloc_transfer");
+      if (t.transfer == nullptr)
+        return Status(StatusCode::kResourceExhausted, "libusb_alloc_transfer");
       if (t.kind == Kind::kCommandOut) continue;
       if (Status s = SubmitLocked(t); !s.ok()) return s;
     }
@@ -42,6 +43,7 @@ Status BoxImpl::Initialize() {
   Expected<BoxInfo> info = DecodeInfo(*reply);
   if (!info) return info.status();
   box_info_ = *info;
+  std::unique_lock info_lock(mutex_);  // the event thread reads info_ (Name()) in its logs
   info_.uri = "usb-trigger:" + box_info_.serial;
   info_.backend = "usb-trigger";
   info_.vendor = "footscan";
@@ -50,6 +52,7 @@ Status BoxImpl::Initialize() {
   info_.serial = box_info_.serial;
   for (int i = 0; i < box_info_.num_outputs; ++i) info_.outputs.push_back(fmt::format("out{}", i));
   info_.max_rate_hz = box_info_.min_period_ns > 0 ? 1e9 / box_info_.min_period_ns : 0.0;
+  info_lock.unlock();
   if (libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG)) {
     libusb_hotplug_callback_handle handle = 0;
     r = libusb_hotplug_register_callback(
@@ -105,7 +108,8 @@ int LIBUSB_CALL BoxImpl::OnHotplug(libusb_context*, libusb_device* device, libus
 
 void BoxImpl::OnDone(Transfer& t) {
   const libusb_transfer_status status = t.transfer->status;
-  const std::span<const uint8_t> bytes(t.buffer.data(), static_cast<size_t>(t.transfer->actual_length));
+  const std::span<const uint8_t> bytes(t.buffer.data(),
+                                       static_cast<size_t>(t.transfer->actual_length));
   if (status == LIBUSB_TRANSFER_COMPLETED && t.kind == Kind::kPulseIn) HandlePulse(bytes);
   std::unique_lock lock(mutex_);
   t.in_flight = false;
@@ -240,15 +244,15 @@ Expected<Frame> BoxImpl::Command(Frame command, MessageType expected) {
     Expected<Nak> nak = DecodeNak(*reply);
     if (!nak) return nak.status();
     const auto code = static_cast<NakCode>(nak->code);
-    const StatusCode status = code == NakCode::kWrongState  ? StatusCode::kFailedPrecondition
+    const StatusCode status = code == NakCode::kWrongState   ? StatusCode::kFailedPrecondition
                               : code == NakCode::kOutOfRange ? StatusCode::kOutOfRange
                                                              : StatusCode::kInvalidArgument;
-    return Status(status, fmt::format("{}: the box refused {}: {}", Name(), what,
-                                      NakCodeName(nak->code)));
+    return Status(status,
+                  fmt::format("{}: the box refused {}: {}", Name(), what, NakCodeName(nak->code)));
   }
-  const bool ack_ok = expected != MessageType::kAck ||
-                      (reply->type == MessageType::kAck && DecodeAck(*reply) &&
-                       *DecodeAck(*reply) == sent_type);
+  const bool ack_ok =
+      expected != MessageType::kAck ||
+      (reply->type == MessageType::kAck && DecodeAck(*reply) && *DecodeAck(*reply) == sent_type);
   if (reply->type != expected || !ack_ok) {
     return Status(StatusCode::kDataLoss,
                   fmt::format("{}: the box answered {} with {}, expected {}", Name(), what,
@@ -266,10 +270,10 @@ Status BoxImpl::CheckUsable(std::string_view call, TriggerState required) const 
                   fmt::format("{}: {}: {}", Name(), call, disconnect_reason_));
   }
   if (now != required) {
-    return Status(StatusCode::kFailedPrecondition,
-                  fmt::format("{}: {} needs the source {}", Name(), call,
-                              required == TriggerState::kIdle ? "idle (call Stop() first)"
-                                                              : "running"));
+    return Status(
+        StatusCode::kFailedPrecondition,
+        fmt::format("{}: {} needs the source {}", Name(), call,
+                    required == TriggerState::kIdle ? "idle (call Stop() first)" : "running"));
   }
   return Status::Ok();
 }

@@ -1,13 +1,13 @@
 // The emulated trigger box itself, driven with plain synchronous libusb calls: it must
 // enumerate with the documented ids and endpoints and answer as docs/trigger-box.md says.
 // Runs under umockdev-wrapper (the binary re-executes itself under it).
+#include "drivers/usb_trigger/protocol.h"
+#include "drivers/usb_trigger/testing/umockdev_trigger_box.h"
+
 #include <gtest/gtest.h>
 #include <libusb.h>
 
 #include <thread>
-
-#include "drivers/usb_trigger/protocol.h"
-#include "drivers/usb_trigger/testing/umockdev_trigger_box.h"
 
 namespace footscan::usb_trigger {
 namespace {
@@ -37,8 +37,7 @@ class EmulatedBoxTest : public ::testing::Test {
     EXPECT_EQ(sent, static_cast<int>(out.size()));
     uint8_t in[kMaxFrameSize];
     int received = 0;
-    EXPECT_EQ(libusb_bulk_transfer(handle_, kEndpointReplyIn, in, sizeof(in), &received, 1000),
-              0);
+    EXPECT_EQ(libusb_bulk_transfer(handle_, kEndpointReplyIn, in, sizeof(in), &received, 1000), 0);
     Expected<Frame> reply = DecodeFrame({in, static_cast<size_t>(received)});
     EXPECT_TRUE(reply) << reply.status().ToString();
     return reply ? *reply : Frame{};
@@ -81,8 +80,7 @@ TEST_F(EmulatedBoxTest, AnswersCommandsAndReportsPulses) {
   for (uint64_t i = 0; i < 5; ++i) {
     uint8_t in[kMaxFrameSize];
     int received = 0;
-    ASSERT_EQ(libusb_interrupt_transfer(handle_, kEndpointPulseIn, in, sizeof(in), &received,
-                                        1000),
+    ASSERT_EQ(libusb_interrupt_transfer(handle_, kEndpointPulseIn, in, sizeof(in), &received, 1000),
               0);
     Expected<Frame> frame = DecodeFrame({in, static_cast<size_t>(received)});
     ASSERT_TRUE(frame) << frame.status().ToString();

@@ -61,10 +61,10 @@ Status CheckPayload(const Frame& frame, MessageType type, size_t size) {
                               MessageTypeName(static_cast<uint8_t>(frame.type))));
   }
   if (frame.payload.size() != size) {
-    return Status(StatusCode::kDataLoss,
-                  fmt::format("trigger box {} frame: payload of {} bytes, expected {}",
-                              MessageTypeName(static_cast<uint8_t>(type)), frame.payload.size(),
-                              size));
+    return Status(
+        StatusCode::kDataLoss,
+        fmt::format("trigger box {} frame: payload of {} bytes, expected {}",
+                    MessageTypeName(static_cast<uint8_t>(type)), frame.payload.size(), size));
   }
   return Status::Ok();
 }
@@ -80,19 +80,32 @@ Frame MakeFrame(MessageType type, uint16_t sequence) {
 
 std::string MessageTypeName(uint8_t type) {
   switch (static_cast<MessageType>(type)) {
-    case MessageType::kGetInfo: return "GET_INFO";
-    case MessageType::kSetRate: return "SET_RATE";
-    case MessageType::kSetPulseWidth: return "SET_PULSE_WIDTH";
-    case MessageType::kArm: return "ARM";
-    case MessageType::kStart: return "START";
-    case MessageType::kStop: return "STOP";
-    case MessageType::kGetStatus: return "GET_STATUS";
-    case MessageType::kSetPulseCount: return "SET_PULSE_COUNT";
-    case MessageType::kAck: return "ACK";
-    case MessageType::kInfo: return "INFO";
-    case MessageType::kStatus: return "STATUS";
-    case MessageType::kNak: return "NAK";
-    case MessageType::kPulseReport: return "PULSE_REPORT";
+    case MessageType::kGetInfo:
+      return "GET_INFO";
+    case MessageType::kSetRate:
+      return "SET_RATE";
+    case MessageType::kSetPulseWidth:
+      return "SET_PULSE_WIDTH";
+    case MessageType::kArm:
+      return "ARM";
+    case MessageType::kStart:
+      return "START";
+    case MessageType::kStop:
+      return "STOP";
+    case MessageType::kGetStatus:
+      return "GET_STATUS";
+    case MessageType::kSetPulseCount:
+      return "SET_PULSE_COUNT";
+    case MessageType::kAck:
+      return "ACK";
+    case MessageType::kInfo:
+      return "INFO";
+    case MessageType::kStatus:
+      return "STATUS";
+    case MessageType::kNak:
+      return "NAK";
+    case MessageType::kPulseReport:
+      return "PULSE_REPORT";
   }
   return fmt::format("0x{:02X}", type);
 }
@@ -101,21 +114,30 @@ bool IsKnownMessageType(uint8_t type) { return MessageTypeName(type)[0] != '0'; 
 
 std::string NakCodeName(uint8_t code) {
   switch (static_cast<NakCode>(code)) {
-    case NakCode::kBadChecksum: return "bad checksum";
-    case NakCode::kUnknownMessage: return "unknown message";
-    case NakCode::kBadLength: return "bad payload length";
-    case NakCode::kWrongState: return "wrong state";
-    case NakCode::kOutOfRange: return "value out of range";
-    case NakCode::kBadVersion: return "unsupported protocol version";
+    case NakCode::kBadChecksum:
+      return "bad checksum";
+    case NakCode::kUnknownMessage:
+      return "unknown message";
+    case NakCode::kBadLength:
+      return "bad payload length";
+    case NakCode::kWrongState:
+      return "wrong state";
+    case NakCode::kOutOfRange:
+      return "value out of range";
+    case NakCode::kBadVersion:
+      return "unsupported protocol version";
   }
   return fmt::format("unknown NAK code {}", code);
 }
 
 std::string_view BoxStateName(BoxState state) {
   switch (state) {
-    case BoxState::kIdle: return "idle";
-    case BoxState::kArmed: return "armed";
-    case BoxState::kRunning: return "running";
+    case BoxState::kIdle:
+      return "idle";
+    case BoxState::kArmed:
+      return "armed";
+    case BoxState::kRunning:
+      return "running";
   }
   return "invalid";
 }
@@ -272,10 +294,10 @@ Frame MakePulseReport(const PulseReport& report) {
 
 Expected<uint32_t> DecodeU32Payload(const Frame& frame) {
   if (frame.payload.size() != 4) {
-    return Status(StatusCode::kDataLoss,
-                  fmt::format("trigger box {} frame: payload of {} bytes, expected 4",
-                              MessageTypeName(static_cast<uint8_t>(frame.type)),
-                              frame.payload.size()));
+    return Status(
+        StatusCode::kDataLoss,
+        fmt::format("trigger box {} frame: payload of {} bytes, expected 4",
+                    MessageTypeName(static_cast<uint8_t>(frame.type)), frame.payload.size()));
   }
   return Reader(frame.payload).U32();
 }

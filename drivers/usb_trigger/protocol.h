@@ -15,15 +15,15 @@
 // wrong (a fuzz target can call DecodeFrame on arbitrary bytes).
 #pragma once
 
+#include "core/status.h"
+#include "core/types.h"
+
 #include <array>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include "core/status.h"
-#include "core/types.h"
 
 namespace footscan::usb_trigger {
 

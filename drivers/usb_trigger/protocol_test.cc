@@ -1,11 +1,11 @@
 #include "drivers/usb_trigger/protocol.h"
 
+#include "drivers/usb_trigger/box_model.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 #include <string>
-
-#include "drivers/usb_trigger/box_model.h"
 
 namespace footscan::usb_trigger {
 namespace {
@@ -181,8 +181,8 @@ TEST(BoxModelTest, AnswersCommandsAndEmitsPulsesAtTheSetRate) {
     EXPECT_EQ(pulses[i].pulse_id, i);
     EXPECT_EQ(pulses[i].device_time_ns, 1'000'000'000 + i * 10'000'000);
   }
-  Expected<BoxStatus> status = DecodeStatus(send(MakeCommand(MessageType::kGetStatus, 6),
-                                                 1'105'000'000));
+  Expected<BoxStatus> status =
+      DecodeStatus(send(MakeCommand(MessageType::kGetStatus, 6), 1'105'000'000));
   ASSERT_TRUE(status);
   EXPECT_EQ(status->state, BoxState::kRunning);
   EXPECT_EQ(status->pulses_emitted, 11u);

@@ -1,9 +1,9 @@
 // Throughput of the trigger box protocol code (the host decodes one PULSE_REPORT per trigger
 // pulse and one reply per command; at 1 kHz this must stay negligible).
-#include <benchmark/benchmark.h>
-
 #include "drivers/usb_trigger/box_model.h"
 #include "drivers/usb_trigger/protocol.h"
+
+#include <benchmark/benchmark.h>
 
 namespace footscan::usb_trigger {
 namespace {

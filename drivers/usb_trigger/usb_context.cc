@@ -1,8 +1,8 @@
 #include "drivers/usb_trigger/usb_context.h"
 
-#include <fmt/format.h>
-
 #include "core/logging.h"
+
+#include <fmt/format.h>
 
 namespace footscan::usb_trigger {
 
@@ -10,9 +10,9 @@ Expected<std::shared_ptr<UsbContext>> UsbContext::Create() {
   libusb_context* ctx = nullptr;
   const int r = libusb_init(&ctx);
   if (r != 0) {
-    return Status(StatusCode::kUnavailable,
-                  fmt::format("libusb_init failed: {}; is /dev/bus/usb available?",
-                              LibusbErrorText(r)));
+    return Status(
+        StatusCode::kUnavailable,
+        fmt::format("libusb_init failed: {}; is /dev/bus/usb available?", LibusbErrorText(r)));
   }
   return std::shared_ptr<UsbContext>(new UsbContext(ctx));
 }

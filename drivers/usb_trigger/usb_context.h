@@ -3,14 +3,14 @@
 // boxes opened from it; the last owner stops the thread and exits libusb.
 #pragma once
 
+#include "core/status.h"
+
 #include <libusb.h>
 
 #include <atomic>
 #include <memory>
 #include <string>
 #include <thread>
-
-#include "core/status.h"
 
 namespace footscan::usb_trigger {
 

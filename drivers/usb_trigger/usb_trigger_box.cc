@@ -2,12 +2,12 @@
 // protocol commands, closing, opening and enumeration. Transport in box_transport.cc.
 #include "drivers/usb_trigger/usb_trigger_box.h"
 
+#include "core/logging.h"
+#include "drivers/usb_trigger/internal/box_impl.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
-
-#include "core/logging.h"
-#include "drivers/usb_trigger/internal/box_impl.h"
 
 namespace footscan {
 namespace usb_trigger::internal {
@@ -30,8 +30,8 @@ void BoxImpl::Close() {
     if (!t.in_flight && t.transfer != nullptr) libusb_free_transfer(t.transfer);
   }
   if (!drained) {
-    FOOTSCAN_LOG_ERROR("drivers", "{}: {} transfers did not finish on close; leaking them",
-                       Name(), in_flight_);
+    FOOTSCAN_LOG_ERROR("drivers", "{}: {} transfers did not finish on close; leaking them", Name(),
+                       in_flight_);
   }
   lock.unlock();
   if (interface_claimed_) libusb_release_interface(handle_, kInterfaceNumber);
@@ -46,23 +46,23 @@ Status BoxImpl::Configure(const TriggerConfiguration& config) {
                   fmt::format("TriggerConfiguration::rate_hz = {}: must be > 0", config.rate_hz));
   }
   if (!(config.pulse_width_s > 0.0)) {
-    return Status(StatusCode::kInvalidArgument,
-                  fmt::format("TriggerConfiguration::pulse_width_s = {}: must be > 0",
-                              config.pulse_width_s));
+    return Status(
+        StatusCode::kInvalidArgument,
+        fmt::format("TriggerConfiguration::pulse_width_s = {}: must be > 0", config.pulse_width_s));
   }
   const double period_ns = std::round(1e9 / config.rate_hz);
   const double width_ns = std::round(config.pulse_width_s * 1e9);
   if (period_ns < box_info_.min_period_ns || period_ns > box_info_.max_period_ns) {
-    return Status(StatusCode::kOutOfRange,
-                  fmt::format("{}: rate {} Hz is outside the box's range {:.6g}..{:.6g} Hz",
-                              Name(), config.rate_hz, 1e9 / box_info_.max_period_ns,
-                              1e9 / box_info_.min_period_ns));
+    return Status(
+        StatusCode::kOutOfRange,
+        fmt::format("{}: rate {} Hz is outside the box's range {:.6g}..{:.6g} Hz", Name(),
+                    config.rate_hz, 1e9 / box_info_.max_period_ns, 1e9 / box_info_.min_period_ns));
   }
   if (width_ns < box_info_.min_width_ns || width_ns > period_ns / 2) {
-    return Status(StatusCode::kOutOfRange,
-                  fmt::format("{}: pulse width {} s must be in [{} s, half the period {} s]",
-                              Name(), config.pulse_width_s, box_info_.min_width_ns * 1e-9,
-                              period_ns * 0.5e-9));
+    return Status(
+        StatusCode::kOutOfRange,
+        fmt::format("{}: pulse width {} s must be in [{} s, half the period {} s]", Name(),
+                    config.pulse_width_s, box_info_.min_width_ns * 1e-9, period_ns * 0.5e-9));
   }
   if (config.pulse_count > UINT32_MAX) {
     return Status(StatusCode::kOutOfRange,
@@ -120,9 +120,8 @@ Expected<TriggerPulse> BoxImpl::Fire() {
 
 Expected<TriggerPulse> BoxImpl::WaitPulse(std::chrono::microseconds timeout) {
   std::unique_lock lock(mutex_);
-  changed_.wait_for(lock, timeout, [&] {
-    return !pulses_.empty() || state_ == TriggerState::kDisconnected;
-  });
+  changed_.wait_for(lock, timeout,
+                    [&] { return !pulses_.empty() || state_ == TriggerState::kDisconnected; });
   if (!pulses_.empty()) {
     TriggerPulse pulse = pulses_.front();
     pulses_.pop_front();
@@ -174,12 +173,12 @@ Expected<std::unique_ptr<UsbTriggerBox>> FindBox(
   libusb_device** list = nullptr;
   const ssize_t n = libusb_get_device_list((*ctx)->get(), &list);
   if (n < 0) {
-    return Status(StatusCode::kIoError, fmt::format("libusb_get_device_list: {}",
-                                                    usb_trigger::LibusbErrorText(int(n))));
+    return Status(StatusCode::kIoError,
+                  fmt::format("libusb_get_device_list: {}", usb_trigger::LibusbErrorText(int(n))));
   }
   Status last_error(StatusCode::kNotFound,
-                    fmt::format("no trigger box (USB {:04x}:{:04x}) is attached",
-                                options.vendor_id, options.product_id));
+                    fmt::format("no trigger box (USB {:04x}:{:04x}) is attached", options.vendor_id,
+                                options.product_id));
   std::unique_ptr<UsbTriggerBox> found;
   for (ssize_t i = 0; i < n && !found; ++i) {
     libusb_device_descriptor desc{};
@@ -187,11 +186,11 @@ Expected<std::unique_ptr<UsbTriggerBox>> FindBox(
     if (desc.idVendor != options.vendor_id || desc.idProduct != options.product_id) continue;
     libusb_device_handle* handle = nullptr;
     if (int r = libusb_open(list[i], &handle); r != 0) {
-      last_error = Status(StatusCode::kUnavailable,
-                          fmt::format("cannot open the trigger box on bus {} device {}: {}",
-                                      libusb_get_bus_number(list[i]),
-                                      libusb_get_device_address(list[i]),
-                                      usb_trigger::LibusbErrorText(r)));
+      last_error =
+          Status(StatusCode::kUnavailable,
+                 fmt::format("cannot open the trigger box on bus {} device {}: {}",
+                             libusb_get_bus_number(list[i]), libusb_get_device_address(list[i]),
+                             usb_trigger::LibusbErrorText(r)));
       continue;
     }
     auto box = std::make_unique<BoxImpl>(*ctx, handle, options);

@@ -15,22 +15,22 @@
 // WaitPulse() and the pulse listener may run on other threads. Nothing throws.
 #pragma once
 
+#include "drivers/trigger_source.h"
+#include "drivers/usb_trigger/protocol.h"
+
 #include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string_view>
 
-#include "drivers/trigger_source.h"
-#include "drivers/usb_trigger/protocol.h"
-
 namespace footscan {
 
 struct UsbTriggerOptions {
-  int command_timeout_ms = 500;   // reply deadline per command, ms, > 0
-  int pulse_transfers = 4;        // interrupt IN transfers kept in flight, 1..32
-  size_t pulse_queue_size = 4096; // pulses WaitPulse() can hold before dropping the oldest, >= 1
-  uint16_t vendor_id = usb_trigger::kUsbVendorId;    // USB ids to match
+  int command_timeout_ms = 500;    // reply deadline per command, ms, > 0
+  int pulse_transfers = 4;         // interrupt IN transfers kept in flight, 1..32
+  size_t pulse_queue_size = 4096;  // pulses WaitPulse() can hold before dropping the oldest, >= 1
+  uint16_t vendor_id = usb_trigger::kUsbVendorId;  // USB ids to match
   uint16_t product_id = usb_trigger::kUsbProductId;
   Status Check() const;  // "UsbTriggerOptions::command_timeout_ms = 0: must be > 0"
 };
@@ -39,8 +39,8 @@ struct UsbTriggerOptions {
 struct UsbTriggerStatistics {
   uint64_t commands_sent = 0;
   uint64_t command_timeouts = 0;
-  uint64_t malformed_replies = 0;        // replies that did not decode
-  uint64_t stale_replies = 0;            // replies to a command that had already timed out
+  uint64_t malformed_replies = 0;  // replies that did not decode
+  uint64_t stale_replies = 0;      // replies to a command that had already timed out
   uint64_t pulses_received = 0;
   uint64_t malformed_pulse_reports = 0;  // pulse reports that did not decode (skipped)
   uint64_t pulses_dropped = 0;           // queue overflow plus gaps in the pulse ids

@@ -4,12 +4,12 @@
 // umockdev-wrapper so libusb's system calls reach the emulation.
 #include "drivers/usb_trigger/usb_trigger_box.h"
 
+#include "drivers/usb_trigger/testing/umockdev_trigger_box.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <thread>
-
-#include "drivers/usb_trigger/testing/umockdev_trigger_box.h"
 
 namespace footscan {
 namespace {

@@ -2,12 +2,12 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <opencv2/imgcodecs.hpp>
 #include <sys/mman.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <opencv2/imgcodecs.hpp>
 
 namespace footscan {
 namespace {
@@ -146,7 +146,7 @@ void FakeV4l2::Adjust(const Device& device, v4l2_pix_format& format) const {
   format.width = size.first;
   format.height = size.second;
   format.field = V4L2_FIELD_NONE;
-  format.bytesperline = match->fourcc == V4L2_PIX_FMT_MJPEG ? 0
+  format.bytesperline = match->fourcc == V4L2_PIX_FMT_MJPEG  ? 0
                         : match->fourcc == V4L2_PIX_FMT_YUYV ? size.first * 2
                                                              : size.first;
   format.sizeimage = static_cast<uint32_t>(SizeImage(match->fourcc, size.first, size.second));
@@ -178,7 +178,8 @@ int FakeV4l2::IoctlLocked(std::unique_lock<std::mutex>& lock, int fd, Device& de
                          V4L2_CAP_DEVICE_CAPS;
       return 0;
     }
-    case VIDIOC_REQBUFS: return ReqBufs(fd, device, *static_cast<v4l2_requestbuffers*>(arg));
+    case VIDIOC_REQBUFS:
+      return ReqBufs(fd, device, *static_cast<v4l2_requestbuffers*>(arg));
     case VIDIOC_QUERYBUF:
     case VIDIOC_QBUF:
     case VIDIOC_DQBUF:
@@ -192,8 +193,9 @@ int FakeV4l2::IoctlLocked(std::unique_lock<std::mutex>& lock, int fd, Device& de
         if (!device.streaming) {
           device.streaming = true;
           device.sequence = 0;
-          device.next_frame = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                 std::chrono::duration<double>(1.0 / device.rate_hz));
+          device.next_frame =
+              Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(1.0 / device.rate_hz));
         }
       } else {
         device.streaming = false;
@@ -204,7 +206,8 @@ int FakeV4l2::IoctlLocked(std::unique_lock<std::mutex>& lock, int fd, Device& de
       changed_.notify_all();
       return 0;
     }
-    default: return FormatIoctl(device, request, arg);
+    default:
+      return FormatIoctl(device, request, arg);
   }
 }
 
@@ -286,8 +289,10 @@ int FakeV4l2::FormatIoctl(Device& device, unsigned long request, void* arg) {
     }
     case VIDIOC_QUERYCTRL:
     case VIDIOC_G_CTRL:
-    case VIDIOC_S_CTRL: return ControlIoctl(device, request, arg);
-    default: return Fail(ENOTTY);
+    case VIDIOC_S_CTRL:
+      return ControlIoctl(device, request, arg);
+    default:
+      return Fail(ENOTTY);
   }
 }
 

@@ -21,6 +21,8 @@
 // Thread-safe: the backend's acquisition thread and the test may call it concurrently.
 #pragma once
 
+#include "drivers/v4l2/v4l2_syscalls.h"
+
 #include <linux/videodev2.h>
 
 #include <chrono>
@@ -32,8 +34,6 @@
 #include <string>
 #include <utility>
 #include <vector>
-
-#include "drivers/v4l2/v4l2_syscalls.h"
 
 namespace footscan {
 
@@ -53,7 +53,7 @@ struct FakeV4l2CameraSpec {
       {V4L2_PIX_FMT_MJPEG, {{640, 480}, {320, 240}}},
   };
   std::vector<double> frame_rates_hz = {30.0, 60.0, 120.0};  // discrete, any order
-  bool capture = true;  // false: a UVC metadata node (no V4L2_CAP_VIDEO_CAPTURE)
+  bool capture = true;           // false: a UVC metadata node (no V4L2_CAP_VIDEO_CAPTURE)
   bool exposure_control = true;  // offers V4L2_CID_EXPOSURE_AUTO / _ABSOLUTE (100 us units)
   int exposure_min = 3;          // V4L2_CID_EXPOSURE_ABSOLUTE range, 100 us units
   int exposure_max = 2047;
@@ -94,7 +94,7 @@ class FakeV4l2 final : public V4l2Syscalls {
     FakeV4l2CameraSpec spec;
     v4l2_pix_format format{};
     double rate_hz = 30.0;
-    int exposure_auto = 3;       // V4L2_EXPOSURE_APERTURE_PRIORITY, the UVC default
+    int exposure_auto = 3;        // V4L2_EXPOSURE_APERTURE_PRIORITY, the UVC default
     int exposure_absolute = 156;  // 15.6 ms
     std::vector<Buffer> buffers;
     int owner_fd = -1;  // the fd whose REQBUFS allocated the buffers
@@ -116,10 +116,10 @@ class FakeV4l2 final : public V4l2Syscalls {
   void Adjust(const Device& device, v4l2_pix_format& format) const;
   void Advance(Device& device, Clock::time_point now);
   void Produce(Device& device, Buffer& buffer, Clock::time_point when);
-  int IoctlLocked(std::unique_lock<std::mutex>& lock, int fd, Device& device,
-                  unsigned long request, void* arg);
-  int BufferIoctl(std::unique_lock<std::mutex>& lock, int fd, Device& device,
-                  unsigned long request, v4l2_buffer& buffer);
+  int IoctlLocked(std::unique_lock<std::mutex>& lock, int fd, Device& device, unsigned long request,
+                  void* arg);
+  int BufferIoctl(std::unique_lock<std::mutex>& lock, int fd, Device& device, unsigned long request,
+                  v4l2_buffer& buffer);
   int ReqBufs(int fd, Device& device, v4l2_requestbuffers& request);
   int FormatIoctl(Device& device, unsigned long request, void* arg);
   int ControlIoctl(Device& device, unsigned long request, void* arg);

@@ -68,8 +68,8 @@ TEST_F(FakeV4l2Test, CapabilitiesAndFormats) {
     }
     fourccs.push_back(desc.pixelformat);
   }
-  EXPECT_EQ(fourccs, (std::vector<uint32_t>{V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_YUYV,
-                                            V4L2_PIX_FMT_MJPEG}));
+  EXPECT_EQ(fourccs,
+            (std::vector<uint32_t>{V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG}));
   const int meta = fake_.Open("/dev/video1", O_RDWR);
   ASSERT_EQ(fake_.Ioctl(meta, VIDIOC_QUERYCAP, &cap), 0);
   EXPECT_FALSE(cap.device_caps & V4L2_CAP_VIDEO_CAPTURE);
@@ -132,7 +132,7 @@ TEST_F(FakeV4l2Test, BufferQueueStates) {
   EXPECT_EQ(out.sequence, 0u);
   EXPECT_EQ(out.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK, V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC);
   EXPECT_EQ(out.bytesused, 640u * 480u);
-  EXPECT_EQ(static_cast<uint8_t*>(memory)[1], 1);  // pattern x + 2y + 3 seq at (1, 0)
+  EXPECT_EQ(static_cast<uint8_t*>(memory)[1], 1);       // pattern x + 2y + 3 seq at (1, 0)
   EXPECT_EQ(Ioctl(VIDIOC_REQBUFS, &free_request), -1);  // streaming
   EXPECT_EQ(errno, EBUSY);
   // Frames arriving without a queued buffer are dropped; the sequence keeps counting.

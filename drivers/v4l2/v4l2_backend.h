@@ -20,12 +20,12 @@
 // acquisition with FrameSink::OnDisconnected.
 #pragma once
 
+#include "drivers/camera_backend.h"
+#include "drivers/v4l2/v4l2_syscalls.h"
+
 #include <memory>
 #include <string>
 #include <vector>
-
-#include "drivers/camera_backend.h"
-#include "drivers/v4l2/v4l2_syscalls.h"
 
 namespace footscan {
 

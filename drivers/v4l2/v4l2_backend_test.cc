@@ -3,18 +3,18 @@
 // pool, error-flagged frames, and unplugging.
 #include "drivers/v4l2/v4l2_backend.h"
 
+#include "drivers/camera.h"
+#include "drivers/v4l2/fake_v4l2.h"
+
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
 #include <functional>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
 #include <thread>
-
-#include "drivers/camera.h"
-#include "drivers/v4l2/fake_v4l2.h"
 
 namespace footscan {
 namespace {
@@ -117,8 +117,9 @@ TEST_F(V4l2BackendTest, EnumeratesCaptureNodesOnly) {
   EXPECT_EQ(cam0.address, "usb-0000:00:14.0-3");
   EXPECT_EQ(cam0.sensor_width, 640);
   EXPECT_EQ(cam0.sensor_height, 480);
-  EXPECT_EQ(cam0.pixel_formats, (std::vector<PixelFormat>{PixelFormat::kMono8, PixelFormat::kBgr8,
-                                                          PixelFormat::kYuyv, PixelFormat::kMjpeg}));
+  EXPECT_EQ(cam0.pixel_formats,
+            (std::vector<PixelFormat>{PixelFormat::kMono8, PixelFormat::kBgr8, PixelFormat::kYuyv,
+                                      PixelFormat::kMjpeg}));
   EXPECT_EQ((*cameras)[1].pixel_formats, std::vector<PixelFormat>{PixelFormat::kMono8});
   EXPECT_EQ(backend_->Open("/dev/video9").status().code(), StatusCode::kNotFound);
   EXPECT_EQ(backend_->Open("/dev/video1").status().code(), StatusCode::kUnimplemented);
@@ -225,8 +226,8 @@ std::pair<int, double> Compare(const Frame& frame, int channels,
   for (int y = 0; y < 240; ++y) {
     for (int x = 0; x < 320; ++x) {
       for (int ch = 0; ch < channels; ++ch) {
-        const int error = std::abs(frame.data()[(y * 320 + x) * channels + ch] -
-                                   expected(Pattern(x, y, seq)));
+        const int error =
+            std::abs(frame.data()[(y * 320 + x) * channels + ch] - expected(Pattern(x, y, seq)));
         worst = std::max(worst, error);
         sum += error;
       }

@@ -1,11 +1,10 @@
 // Per-frame conversion cost of the V4L2 backend (runs on the acquisition thread, once per
 // frame): copies, YUYV conversion and MJPEG decoding at UVC-typical sizes.
+#include "drivers/v4l2/v4l2_formats.h"
+
 #include <benchmark/benchmark.h>
 #include <linux/videodev2.h>
-
 #include <opencv2/imgcodecs.hpp>
-
-#include "drivers/v4l2/v4l2_formats.h"
 
 namespace footscan::v4l2 {
 namespace {
@@ -34,8 +33,8 @@ void Run(benchmark::State& state, uint32_t fourcc, PixelFormat format) {
     if (!n) state.SkipWithError(n.status().message().c_str());
     benchmark::DoNotOptimize(out.data());
   }
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                             benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_GreyToMono8(benchmark::State& s) { Run(s, V4L2_PIX_FMT_GREY, PixelFormat::kMono8); }

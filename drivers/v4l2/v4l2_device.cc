@@ -1,5 +1,8 @@
 #include "drivers/v4l2/v4l2_device.h"
 
+#include "core/logging.h"
+#include "drivers/v4l2/v4l2_formats.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -10,16 +13,14 @@
 #include <cmath>
 #include <cstring>
 
-#include "core/logging.h"
-#include "drivers/v4l2/v4l2_formats.h"
-
 namespace footscan::v4l2 {
 namespace {
 
 constexpr double kExposureUnitS = 100e-6;  // V4L2_CID_EXPOSURE_ABSOLUTE counts 100 us
 
 std::string Text(const uint8_t* bytes, size_t size) {
-  return std::string(reinterpret_cast<const char*>(bytes), strnlen(reinterpret_cast<const char*>(bytes), size));
+  return std::string(reinterpret_cast<const char*>(bytes),
+                     strnlen(reinterpret_cast<const char*>(bytes), size));
 }
 
 }  // namespace
@@ -47,9 +48,9 @@ V4l2Device::~V4l2Device() { Close(); }
 
 Status V4l2Device::Errno(std::string_view call) const {
   const int error = errno;
-  const StatusCode code = error == ENODEV     ? StatusCode::kUnavailable
-                          : error == EBUSY    ? StatusCode::kFailedPrecondition
-                          : error == EINVAL   ? StatusCode::kInvalidArgument
+  const StatusCode code = error == ENODEV      ? StatusCode::kUnavailable
+                          : error == EBUSY     ? StatusCode::kFailedPrecondition
+                          : error == EINVAL    ? StatusCode::kInvalidArgument
                           : error == ETIMEDOUT ? StatusCode::kTimeout
                                                : StatusCode::kIoError;
   return Status(code, fmt::format("v4l2:{}: {} failed: {}{}", path_, call, std::strerror(error),
@@ -59,7 +60,8 @@ Status V4l2Device::Errno(std::string_view call) const {
 Status V4l2Device::ReadCapabilities() {
   v4l2_capability cap{};
   if (sys_->Ioctl(fd_, VIDIOC_QUERYCAP, &cap) < 0) return Errno("VIDIOC_QUERYCAP");
-  const uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+  const uint32_t caps =
+      (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   if (!(caps & V4L2_CAP_VIDEO_CAPTURE) || !(caps & V4L2_CAP_STREAMING)) {
     return Status(StatusCode::kUnimplemented,
                   fmt::format("v4l2:{} is not a streaming video capture node (a UVC metadata "
@@ -127,8 +129,8 @@ std::vector<double> V4l2Device::FrameRates(uint32_t fourcc, int width, int heigh
     interval.width = width;
     interval.height = height;
     if (sys_->Ioctl(fd_, VIDIOC_ENUM_FRAMEINTERVALS, &interval) < 0) break;
-    const v4l2_fract& f = interval.type == V4L2_FRMIVAL_TYPE_DISCRETE ? interval.discrete
-                                                                       : interval.stepwise.min;
+    const v4l2_fract& f =
+        interval.type == V4L2_FRMIVAL_TYPE_DISCRETE ? interval.discrete : interval.stepwise.min;
     if (f.numerator > 0) rates.push_back(double(f.denominator) / f.numerator);
     if (interval.type != V4L2_FRMIVAL_TYPE_DISCRETE) break;
   }
@@ -139,20 +141,23 @@ ValidationResult V4l2Device::Validate(CameraConfiguration& config) const {
   ValidationResult result;
   auto adjust = [&](std::string text) {
     result.adjustments.push_back(std::move(text));
-    if (result.status == ConfigurationStatus::kValid) result.status = ConfigurationStatus::kAdjusted;
+    if (result.status == ConfigurationStatus::kValid)
+      result.status = ConfigurationStatus::kAdjusted;
   };
   const uint32_t fourcc = ChooseFourcc(config.pixel_format);
   if (fourcc == 0) {
     std::string offered;
-    for (PixelFormat f : info_.pixel_formats) offered += std::string(offered.empty() ? "" : ", ") + std::string(PixelFormatName(f));
+    for (PixelFormat f : info_.pixel_formats)
+      offered += std::string(offered.empty() ? "" : ", ") + std::string(PixelFormatName(f));
     result.problems.push_back(fmt::format("pixel_format {} is not offered by {} (offers {})",
                                           PixelFormatName(config.pixel_format), info_.uri,
                                           offered));
   }
   if (config.trigger_mode != TriggerMode::kFreeRun) {
-    result.problems.push_back(fmt::format("trigger_mode {}: {} free-runs only (UVC has no "
-                                          "trigger input)",
-                                          TriggerModeName(config.trigger_mode), info_.uri));
+    result.problems.push_back(
+        fmt::format("trigger_mode {}: {} free-runs only (UVC has no "
+                    "trigger input)",
+                    TriggerModeName(config.trigger_mode), info_.uri));
   }
   if (!result.problems.empty()) {
     result.status = ConfigurationStatus::kInvalid;
@@ -177,8 +182,8 @@ ValidationResult V4l2Device::Validate(CameraConfiguration& config) const {
       if (distance(s) < distance(best)) best = s;
     }
     if (best.first != config.roi.width || best.second != config.roi.height) {
-      adjust(fmt::format("roi size: {}x{} -> {}x{} (nearest frame size of {} {})",
-                         config.roi.width, config.roi.height, best.first, best.second, info_.uri,
+      adjust(fmt::format("roi size: {}x{} -> {}x{} (nearest frame size of {} {})", config.roi.width,
+                         config.roi.height, best.first, best.second, info_.uri,
                          FourccName(fourcc)));
     }
   }
@@ -221,16 +226,17 @@ Status V4l2Device::Configure(const CameraConfiguration& config) {
   if (format.fmt.pix.pixelformat != ChooseFourcc(config.pixel_format) ||
       static_cast<int>(format.fmt.pix.width) != config.roi.width ||
       static_cast<int>(format.fmt.pix.height) != config.roi.height) {
-    return Status(StatusCode::kInternal,
-                  fmt::format("{}: the driver set {} {}x{} instead of the validated {} {}x{}",
-                              info_.uri, FourccName(format.fmt.pix.pixelformat),
-                              format.fmt.pix.width, format.fmt.pix.height,
-                              FourccName(ChooseFourcc(config.pixel_format)), config.roi.width,
-                              config.roi.height));
+    return Status(
+        StatusCode::kInternal,
+        fmt::format("{}: the driver set {} {}x{} instead of the validated {} {}x{}", info_.uri,
+                    FourccName(format.fmt.pix.pixelformat), format.fmt.pix.width,
+                    format.fmt.pix.height, FourccName(ChooseFourcc(config.pixel_format)),
+                    config.roi.width, config.roi.height));
   }
   v4l2_streamparm parm{};
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  parm.parm.capture.timeperframe = {1000, static_cast<uint32_t>(std::lround(config.frame_rate_hz * 1000))};
+  parm.parm.capture.timeperframe = {
+      1000, static_cast<uint32_t>(std::lround(config.frame_rate_hz * 1000))};
   if (sys_->Ioctl(fd_, VIDIOC_S_PARM, &parm) < 0 && errno != ENOTTY) return Errno("VIDIOC_S_PARM");
   if (exposure_) {
     if (Status s = SetExposure(config.exposure_s); !s.ok()) return s;
@@ -248,7 +254,8 @@ Status V4l2Device::SetExposure(double exposure_s) {
   }
   v4l2_control absolute{V4L2_CID_EXPOSURE_ABSOLUTE,
                         static_cast<int32_t>(std::lround(exposure_s / kExposureUnitS))};
-  if (sys_->Ioctl(fd_, VIDIOC_S_CTRL, &absolute) < 0) return Errno("VIDIOC_S_CTRL(EXPOSURE_ABSOLUTE)");
+  if (sys_->Ioctl(fd_, VIDIOC_S_CTRL, &absolute) < 0)
+    return Errno("VIDIOC_S_CTRL(EXPOSURE_ABSOLUTE)");
   return Status::Ok();
 }
 

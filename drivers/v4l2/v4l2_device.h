@@ -2,6 +2,9 @@
 // behaviour). Internal to the backend; tests reach it through CreateV4l2Backend().
 #pragma once
 
+#include "drivers/camera_backend.h"
+#include "drivers/v4l2/v4l2_syscalls.h"
+
 #include <linux/videodev2.h>
 
 #include <atomic>
@@ -11,9 +14,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include "drivers/camera_backend.h"
-#include "drivers/v4l2/v4l2_syscalls.h"
 
 namespace footscan::v4l2 {
 

@@ -2,11 +2,11 @@
 
 #include <fmt/format.h>
 #include <linux/videodev2.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cstring>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 namespace footscan::v4l2 {
 
@@ -21,11 +21,16 @@ std::string FourccName(uint32_t fourcc) {
 
 std::vector<uint32_t> SourcesFor(PixelFormat format) {
   switch (format) {
-    case PixelFormat::kMono8: return {V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG};
-    case PixelFormat::kBgr8: return {V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG};
-    case PixelFormat::kYuyv: return {V4L2_PIX_FMT_YUYV};
-    case PixelFormat::kMjpeg: return {V4L2_PIX_FMT_MJPEG};
-    default: return {};
+    case PixelFormat::kMono8:
+      return {V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG};
+    case PixelFormat::kBgr8:
+      return {V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG};
+    case PixelFormat::kYuyv:
+      return {V4L2_PIX_FMT_YUYV};
+    case PixelFormat::kMjpeg:
+      return {V4L2_PIX_FMT_MJPEG};
+    default:
+      return {};
   }
 }
 
@@ -46,10 +51,14 @@ std::vector<PixelFormat> DeliverableFormats(const std::vector<uint32_t>& fourccs
 size_t DeliveredBytes(PixelFormat format, int width, int height, size_t device_sizeimage) {
   const size_t pixels = static_cast<size_t>(width) * height;
   switch (format) {
-    case PixelFormat::kBgr8: return pixels * 3;
-    case PixelFormat::kYuyv: return pixels * 2;
-    case PixelFormat::kMjpeg: return device_sizeimage;
-    default: return pixels;
+    case PixelFormat::kBgr8:
+      return pixels * 3;
+    case PixelFormat::kYuyv:
+      return pixels * 2;
+    case PixelFormat::kMjpeg:
+      return device_sizeimage;
+    default:
+      return pixels;
   }
 }
 
@@ -70,8 +79,7 @@ Expected<size_t> CopyRows(const SourceFrame& source, size_t row_bytes, uint8_t* 
   return row_bytes * source.height;
 }
 
-Expected<size_t> DecodeJpeg(const SourceFrame& source, bool colour, uint8_t* out,
-                            size_t out_size) {
+Expected<size_t> DecodeJpeg(const SourceFrame& source, bool colour, uint8_t* out, size_t out_size) {
   const cv::Mat encoded(1, static_cast<int>(source.bytes.size()), CV_8UC1,
                         const_cast<uint8_t*>(source.bytes.data()));
   cv::Mat decoded;
@@ -108,9 +116,9 @@ Expected<size_t> ConvertFrame(const SourceFrame& source, PixelFormat format, uin
   if (in == V4L2_PIX_FMT_YUYV && (format == PixelFormat::kMono8 || format == PixelFormat::kBgr8)) {
     const size_t stride = source.bytes_per_line > 0 ? source.bytes_per_line : 2 * w;
     if (source.bytes.size() < stride * source.height) {
-      return Status(StatusCode::kDataLoss, fmt::format("YUYV frame of {} bytes, expected {}",
-                                                       source.bytes.size(),
-                                                       stride * source.height));
+      return Status(StatusCode::kDataLoss,
+                    fmt::format("YUYV frame of {} bytes, expected {}", source.bytes.size(),
+                                stride * source.height));
     }
     const cv::Mat yuyv(source.height, source.width, CV_8UC2,
                        const_cast<uint8_t*>(source.bytes.data()), stride);
@@ -132,9 +140,8 @@ Expected<size_t> ConvertFrame(const SourceFrame& source, PixelFormat format, uin
   if (in == V4L2_PIX_FMT_MJPEG && (format == PixelFormat::kMono8 || format == PixelFormat::kBgr8)) {
     return DecodeJpeg(source, format == PixelFormat::kBgr8, out, out_size);
   }
-  return Status(StatusCode::kInvalidArgument,
-                fmt::format("no conversion from V4L2 {} to {}", FourccName(in),
-                            PixelFormatName(format)));
+  return Status(StatusCode::kInvalidArgument, fmt::format("no conversion from V4L2 {} to {}",
+                                                          FourccName(in), PixelFormatName(format)));
 }
 
 }  // namespace footscan::v4l2

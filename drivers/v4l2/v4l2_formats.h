@@ -3,14 +3,14 @@
 // BufferPool buffer (OpenCV for YUYV -> BGR and for MJPEG decoding).
 #pragma once
 
+#include "core/status.h"
+#include "drivers/frame.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
-
-#include "core/status.h"
-#include "drivers/frame.h"
 
 namespace footscan::v4l2 {
 
@@ -30,8 +30,8 @@ struct SourceFrame {
   uint32_t fourcc = 0;
   int width = 0;
   int height = 0;
-  size_t bytes_per_line = 0;         // 0 for compressed formats
-  std::span<const uint8_t> bytes;    // the bytes the device filled (bytesused)
+  size_t bytes_per_line = 0;       // 0 for compressed formats
+  std::span<const uint8_t> bytes;  // the bytes the device filled (bytesused)
 };
 
 // Converts `source` into `out` (capacity `out_size`) as `format`; returns the bytes written

@@ -1,14 +1,14 @@
 // V4l2Device's streaming half: buffer allocation and mapping, the acquisition thread, and
 // the translation of dequeued V4L2 buffers into Frames (sequence gaps, timestamps, errors).
+#include "core/logging.h"
+#include "drivers/v4l2/v4l2_device.h"
+#include "drivers/v4l2/v4l2_formats.h"
+
 #include <errno.h>
 #include <fmt/format.h>
 #include <sys/mman.h>
 
 #include <chrono>
-
-#include "core/logging.h"
-#include "drivers/v4l2/v4l2_device.h"
-#include "drivers/v4l2/v4l2_formats.h"
 
 namespace footscan::v4l2 {
 namespace {
@@ -31,8 +31,8 @@ Status V4l2Device::MapBuffers() {
   if (sys_->Ioctl(fd_, VIDIOC_REQBUFS, &request) < 0) return Errno("VIDIOC_REQBUFS");
   if (request.count < 2) {
     return Status(StatusCode::kResourceExhausted,
-                  fmt::format("{}: the driver granted {} buffers, at least 2 are needed",
-                              info_.uri, request.count));
+                  fmt::format("{}: the driver granted {} buffers, at least 2 are needed", info_.uri,
+                              request.count));
   }
   for (uint32_t i = 0; i < request.count; ++i) {
     v4l2_buffer buffer{};
@@ -40,8 +40,8 @@ Status V4l2Device::MapBuffers() {
     buffer.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     buffer.memory = V4L2_MEMORY_MMAP;
     if (sys_->Ioctl(fd_, VIDIOC_QUERYBUF, &buffer) < 0) return Errno("VIDIOC_QUERYBUF");
-    void* address = sys_->Mmap(buffer.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_,
-                               buffer.m.offset);
+    void* address =
+        sys_->Mmap(buffer.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, buffer.m.offset);
     if (address == MAP_FAILED) return Errno("mmap");
     mappings_.push_back({address, buffer.length});
     if (sys_->Ioctl(fd_, VIDIOC_QBUF, &buffer) < 0) return Errno("VIDIOC_QBUF");
@@ -64,7 +64,8 @@ void V4l2Device::UnmapBuffers() {
 }
 
 Status V4l2Device::Start(std::shared_ptr<BufferPool> pool, FrameSink& sink) {
-  if (!configured_) return Status(StatusCode::kFailedPrecondition, info_.uri + ": Start before Configure");
+  if (!configured_)
+    return Status(StatusCode::kFailedPrecondition, info_.uri + ": Start before Configure");
   if (Status s = MapBuffers(); !s.ok()) {
     UnmapBuffers();
     return s;
@@ -138,8 +139,8 @@ bool V4l2Device::DeliverOne() {
     meta.camera_id = config_.camera_id;
     meta.sequence = delivered_++;
     meta.device_frame_id = buffer.sequence;
-    const bool monotonic = (buffer.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) ==
-                           V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+    const bool monotonic =
+        (buffer.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
     meta.timestamp_clock = monotonic ? TimestampClock::kHostMonotonic : TimestampClock::kNone;
     meta.device_timestamp_ns = monotonic ? int64_t(buffer.timestamp.tv_sec) * 1'000'000'000 +
                                                int64_t(buffer.timestamp.tv_usec) * 1000

@@ -3,6 +3,10 @@
 // control half (usb_trigger_box.cc: the TriggerSource state machine, opening, enumeration).
 #pragma once
 
+#include "drivers/usb_trigger/protocol.h"
+#include "drivers/usb_trigger/usb_context.h"
+#include "drivers/usb_trigger/usb_trigger_box.h"
+
 #include <libusb.h>
 
 #include <array>
@@ -13,10 +17,6 @@
 #include <mutex>
 #include <optional>
 #include <string>
-
-#include "drivers/usb_trigger/protocol.h"
-#include "drivers/usb_trigger/usb_context.h"
-#include "drivers/usb_trigger/usb_trigger_box.h"
 
 namespace footscan::usb_trigger::internal {
 

@@ -12,6 +12,9 @@
 // Header-only because it needs libumockdev, which only the test binaries link.
 #pragma once
 
+#include "core/file_util.h"
+#include "drivers/usb_trigger/box_model.h"
+
 #include <errno.h>
 #include <linux/usbdevice_fs.h>
 #include <sys/ioctl.h>
@@ -26,9 +29,6 @@
 #include <mutex>
 #include <string>
 #include <vector>
-
-#include "core/file_util.h"
-#include "drivers/usb_trigger/box_model.h"
 
 namespace footscan::usb_trigger::testing {
 
@@ -170,12 +170,17 @@ class EmulatedTriggerBox {
       case USBDEVFS_SETINTERFACE:
       case USBDEVFS_SETCONFIGURATION:
         return umockdev_ioctl_client_complete(client, 0, 0);
-      case USBDEVFS_SUBMITURB: return Submit(client, arg);
+      case USBDEVFS_SUBMITURB:
+        return Submit(client, arg);
       case USBDEVFS_REAPURB:
-      case USBDEVFS_REAPURBNDELAY: return Reap(client, arg);
-      case USBDEVFS_DISCARDURB: return Discard(client, arg);
-      case USBDEVFS_GETDRIVER: return umockdev_ioctl_client_complete(client, -1, ENODATA);
-      default: return umockdev_ioctl_client_complete(client, -1, ENOTTY);
+      case USBDEVFS_REAPURBNDELAY:
+        return Reap(client, arg);
+      case USBDEVFS_DISCARDURB:
+        return Discard(client, arg);
+      case USBDEVFS_GETDRIVER:
+        return umockdev_ioctl_client_complete(client, -1, ENODATA);
+      default:
+        return umockdev_ioctl_client_complete(client, -1, ENOTTY);
     }
   }
 
@@ -223,12 +228,24 @@ class EmulatedTriggerBox {
       reply.push_back(crc >> 8);
     };
     switch (fault_) {
-      case ReplyFault::kNone: return true;
-      case ReplyFault::kBadChecksum: reply.back() ^= 0x5A; return true;
-      case ReplyFault::kShortFrame: reply.resize(5); return true;
-      case ReplyFault::kUnknownType: reply[3] = 0x77; recrc(); return true;
-      case ReplyFault::kWrongVersion: reply[2] = 2; recrc(); return true;
-      case ReplyFault::kSilent: return false;
+      case ReplyFault::kNone:
+        return true;
+      case ReplyFault::kBadChecksum:
+        reply.back() ^= 0x5A;
+        return true;
+      case ReplyFault::kShortFrame:
+        reply.resize(5);
+        return true;
+      case ReplyFault::kUnknownType:
+        reply[3] = 0x77;
+        recrc();
+        return true;
+      case ReplyFault::kWrongVersion:
+        reply[2] = 2;
+        recrc();
+        return true;
+      case ReplyFault::kSilent:
+        return false;
     }
     return true;
   }
