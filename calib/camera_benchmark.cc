@@ -2,13 +2,13 @@
 // <= 1 us per point, pinhole projection <= 50 ns. Run:
 //   build/<dir>/bench/camera_benchmark --benchmark_min_time=0.5
 // Each iteration projects one point out of a fixed set of 1024 points of the lab foot region.
+#include "calib/example_rigs.h"
+#include "calib/refractive_camera.h"
+
 #include <benchmark/benchmark.h>
 
 #include <random>
 #include <vector>
-
-#include "calib/example_rigs.h"
-#include "calib/refractive_camera.h"
 
 namespace footscan {
 namespace {
@@ -61,10 +61,10 @@ void BM_RefractiveProject(benchmark::State& state) {
   size_t i = 0;
   for (auto _ : state) {
     Eigen::Vector2d pixel;
-    const ProjectionStatus status = RefractiveProject(
-        params.data(), camera.cam_from_world.rotation.coeffs().data(),
-        camera.cam_from_world.translation.data(), plate.data(), rig.plate->refractive_index,
-        points[i++ & 1023].data(), pixel.data());
+    const ProjectionStatus status =
+        RefractiveProject(params.data(), camera.cam_from_world.rotation.coeffs().data(),
+                          camera.cam_from_world.translation.data(), plate.data(),
+                          rig.plate->refractive_index, points[i++ & 1023].data(), pixel.data());
     benchmark::DoNotOptimize(status);
     benchmark::DoNotOptimize(pixel);
   }
@@ -91,7 +91,8 @@ void BM_RefractiveProjectWithJacobians(benchmark::State& state) {
   const RefractiveCamera refractive(camera.Pinhole(), camera.cam_from_world, *rig.plate);
   const std::vector<Eigen::Vector3d> points = FootPoints();
   size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(refractive.ProjectWithJacobians(points[i++ & 1023]));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(refractive.ProjectWithJacobians(points[i++ & 1023]));
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_RefractiveProjectWithJacobians);

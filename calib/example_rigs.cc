@@ -1,12 +1,12 @@
 #include "calib/example_rigs.h"
 
+#include "core/error.h"
+
 #include <fmt/format.h>
 
 #include <array>
 #include <cmath>
 #include <numbers>
-
-#include "core/error.h"
 
 namespace footscan {
 
@@ -110,9 +110,9 @@ Rig MakeExampleLabRig() {
     for (int k = 0; k < 2; ++k) {
       const double sign = k == 0 ? -1.0 : 1.0;
       const Eigen::Vector3d center(pod_x[pod], sign * 0.5 * kBelowBaseline, kBelowHeight);
-      rig.cameras.push_back(LabCamera(id++, fmt::format("{}-{}", pod_names[pod], k == 0 ? "a" : "b"),
-                                      CameraRole::kBelow, pod_names[pod],
-                                      LookAt(center, look_at, Eigen::Vector3d::UnitY())));
+      rig.cameras.push_back(LabCamera(
+          id++, fmt::format("{}-{}", pod_names[pod], k == 0 ? "a" : "b"), CameraRole::kBelow,
+          pod_names[pod], LookAt(center, look_at, Eigen::Vector3d::UnitY())));
     }
   }
   rig.Check();

@@ -3,10 +3,10 @@
 // its own, configurable rig layout generators (sim/); this one is the fixed reference.
 #pragma once
 
-#include <Eigen/Core>
-
 #include "calib/rig.h"
 #include "core/rigid3.h"
+
+#include <Eigen/Core>
 
 namespace footscan {
 

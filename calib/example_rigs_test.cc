@@ -1,13 +1,13 @@
 #include "calib/example_rigs.h"
 
+#include "core/error.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
 #include <numbers>
 #include <vector>
-
-#include "core/error.h"
 
 namespace footscan {
 namespace {
@@ -74,7 +74,9 @@ TEST(ExampleLabRig, MatchesTheArchitectureDescription) {
       ++above;
       const Eigen::Vector3d offset = center - foot_center;
       EXPECT_NEAR(offset.norm(), 0.47, 0.05) << camera.name;
-      const double elevation_deg = std::asin((center.z() - 0.025) / (center - Eigen::Vector3d(0, 0, 0.025)).norm()) / kDegree;
+      const double elevation_deg =
+          std::asin((center.z() - 0.025) / (center - Eigen::Vector3d(0, 0, 0.025)).norm()) /
+          kDegree;
       EXPECT_GE(elevation_deg, 19.0) << camera.name;
       EXPECT_LE(elevation_deg, 45.0) << camera.name;
     } else {
@@ -112,8 +114,10 @@ TEST(ExampleLabRig, CamerasBelowSeeTheirHalfOfTheSoleThroughThePlate) {
   for (const RigCamera& camera : rig.cameras) {
     if (camera.role != CameraRole::kBelow) continue;
     WorldBox half = foot;
-    if (camera.pod == "below-heel") half.max.x() = 0.0;
-    else half.min.x() = 0.0;
+    if (camera.pod == "below-heel")
+      half.max.x() = 0.0;
+    else
+      half.min.x() = 0.0;
     half.max.z() = 0.03;
     const RefractiveCamera refractive(camera.Pinhole(), camera.cam_from_world, *rig.plate);
     double max_refraction_px = 0.0;
@@ -128,7 +132,8 @@ TEST(ExampleLabRig, CamerasBelowSeeTheirHalfOfTheSoleThroughThePlate) {
       EXPECT_LT(std::abs(ray->origin.x()), rig.plate->size_x_m / 2);
       EXPECT_LT(std::abs(ray->origin.y()), rig.plate->size_y_m / 2);
       // Looking through the glass matters: a pinhole in air would put the point elsewhere.
-      const ProjectionResult in_air = camera.Pinhole().ProjectFromCam(camera.cam_from_world * point);
+      const ProjectionResult in_air =
+          camera.Pinhole().ProjectFromCam(camera.cam_from_world * point);
       ASSERT_TRUE(in_air.ok());
       max_refraction_px = std::max(max_refraction_px, (in_air.pixel - result.pixel).norm());
     }

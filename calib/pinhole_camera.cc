@@ -1,10 +1,10 @@
 #include "calib/pinhole_camera.h"
 
+#include "core/options.h"
+
 #include <ceres/jet.h>
 
 #include <cmath>
-
-#include "core/options.h"
 
 namespace footscan {
 
@@ -61,7 +61,8 @@ PinholeCamera::PinholeCamera(const BrownConradyIntrinsics& intrinsics, int width
   check.Greater("height", height, 0);
   check.Greater("fx", intrinsics.fx, 0.0);
   check.Greater("fy", intrinsics.fy, 0.0);
-  for (double value : params_) check.That("intrinsics", value, std::isfinite(value), "must be finite");
+  for (double value : params_)
+    check.That("intrinsics", value, std::isfinite(value), "must be finite");
 }
 
 ProjectionResult PinholeCamera::ProjectFromCam(const Eigen::Vector3d& point_in_cam) const {
@@ -95,7 +96,8 @@ PinholeJacobians PinholeCamera::ProjectWithJacobians(const Eigen::Vector3d& poin
 std::optional<Eigen::Vector3d> PinholeCamera::UnprojectToCam(const Eigen::Vector2d& pixel) const {
   const Eigen::Vector2d distorted((pixel.x() - intrinsics_.cx) / intrinsics_.fx,
                                   (pixel.y() - intrinsics_.cy) / intrinsics_.fy);
-  const std::optional<Eigen::Vector2d> normalized = BrownConradyUndistort(params_.data(), distorted);
+  const std::optional<Eigen::Vector2d> normalized =
+      BrownConradyUndistort(params_.data(), distorted);
   if (!normalized) return std::nullopt;
   return Eigen::Vector3d(normalized->x(), normalized->y(), 1.0);
 }

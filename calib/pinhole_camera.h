@@ -16,12 +16,12 @@
 //   cam_from_world_t[3]  metres
 #pragma once
 
+#include "calib/projection.h"
+
 #include <Eigen/Core>
 
 #include <array>
 #include <optional>
-
-#include "calib/projection.h"
 
 namespace footscan {
 

@@ -1,16 +1,15 @@
 #include "calib/pinhole_camera.h"
 
+#include "core/error.h"
+#include "core/rigid3.h"
+
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 
-#include <Eigen/Geometry>
-
 #include <random>
 #include <vector>
-
-#include "core/error.h"
-#include "core/rigid3.h"
 
 namespace footscan {
 namespace {
@@ -18,15 +17,14 @@ namespace {
 constexpr int kWidth = 1280;
 constexpr int kHeight = 1024;
 
-BrownConradyIntrinsics MakeIntrinsics(double k1, double k2 = 0.0, double p1 = 0.0,
-                                      double p2 = 0.0, double k3 = 0.0) {
+BrownConradyIntrinsics MakeIntrinsics(double k1, double k2 = 0.0, double p1 = 0.0, double p2 = 0.0,
+                                      double k3 = 0.0) {
   return {1700.0, 1702.5, 641.3, 509.8, k1, k2, p1, p2, k3};
 }
 
 // Distortion sets from none to moderate, including k1 at both ends of -0.1..0.1.
 std::vector<BrownConradyIntrinsics> DistortionCases() {
-  return {MakeIntrinsics(0.0),
-          MakeIntrinsics(-0.1, 0.05, 0.001, -0.0008, 0.0),
+  return {MakeIntrinsics(0.0), MakeIntrinsics(-0.1, 0.05, 0.001, -0.0008, 0.0),
           MakeIntrinsics(0.1, -0.03, -0.0005, 0.0012, 0.01),
           MakeIntrinsics(-0.06, 0.03, 0.0004, -0.0003, -0.005),
           MakeIntrinsics(0.05, 0.2, 0.0, 0.0, -0.1)};
@@ -49,8 +47,8 @@ TEST(PinholeCamera, AgreesWithOpenCvProjectPointsTo1e9Px) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (const BrownConradyIntrinsics& intrinsics : DistortionCases()) {
-    const Rigid3d cam_from_world = Rigid3d::FromAngleAxis(
-        Eigen::Vector3d(0.3, -0.2, 0.1), Eigen::Vector3d(0.05, -0.02, 0.4));
+    const Rigid3d cam_from_world =
+        Rigid3d::FromAngleAxis(Eigen::Vector3d(0.3, -0.2, 0.1), Eigen::Vector3d(0.05, -0.02, 0.4));
     std::vector<cv::Point3d> object_points;
     std::vector<Eigen::Vector3d> points;
     for (int i = 0; i < 200; ++i) {
@@ -78,7 +76,8 @@ TEST(PinholeCamera, AgreesWithOpenCvProjectPointsTo1e9Px) {
       ASSERT_TRUE(PinholeProject(params.data(), cam_from_world.rotation.coeffs().data(),
                                  cam_from_world.translation.data(), points[i].data(),
                                  pixel.data()));
-      max_error_px = std::max(max_error_px, (pixel - Eigen::Vector2d(expected[i].x, expected[i].y)).norm());
+      max_error_px =
+          std::max(max_error_px, (pixel - Eigen::Vector2d(expected[i].x, expected[i].y)).norm());
     }
     EXPECT_LT(max_error_px, 1e-9) << "k1 = " << intrinsics.k1;
     RecordProperty("max_error_vs_opencv_px_k1_" + std::to_string(intrinsics.k1),
@@ -132,7 +131,8 @@ TEST(PinholeCamera, JacobiansMatchCentralDifferences) {
     minus[i] -= h;
     const Eigen::Vector2d numeric =
         (camera.ProjectFromCam(plus).pixel - camera.ProjectFromCam(minus).pixel) / (2 * h);
-    // Central differences are accurate to ~1e-7 relative here; the pixel derivatives are ~4000 px/m.
+    // Central differences are accurate to ~1e-7 relative here; the pixel derivatives are ~4000
+    // px/m.
     EXPECT_LT((jacobians.d_pixel_d_point.col(i) - numeric).norm(), 1e-5 * (1.0 + numeric.norm()));
   }
   const auto params = camera.intrinsics().ToArray();
@@ -145,7 +145,8 @@ TEST(PinholeCamera, JacobiansMatchCentralDifferences) {
     ASSERT_TRUE(PinholeProjectFromCam(plus.data(), point.data(), pixel_plus.data()));
     ASSERT_TRUE(PinholeProjectFromCam(minus.data(), point.data(), pixel_minus.data()));
     const Eigen::Vector2d numeric = (pixel_plus - pixel_minus) / (2 * h);
-    EXPECT_LT((jacobians.d_pixel_d_intrinsics.col(i) - numeric).norm(), 1e-5 * (1.0 + numeric.norm()))
+    EXPECT_LT((jacobians.d_pixel_d_intrinsics.col(i) - numeric).norm(),
+              1e-5 * (1.0 + numeric.norm()))
         << "parameter " << i;
   }
 }

@@ -12,11 +12,11 @@ namespace footscan {
 
 enum class ProjectionStatus {
   kOk = 0,
-  kBehindCamera,         // the point (or the ray towards it) is not in front of the camera
-  kPointBelowGlassTop,   // a camera under the plate cannot see a point below the top surface
-  kCameraNotBelowGlass,  // the camera centre is not below the plate's bottom surface
+  kBehindCamera,             // the point (or the ray towards it) is not in front of the camera
+  kPointBelowGlassTop,       // a camera under the plate cannot see a point below the top surface
+  kCameraNotBelowGlass,      // the camera centre is not below the plate's bottom surface
   kTotalInternalReflection,  // the ray cannot leave the glass (not for a parallel slab in air)
-  kNoConvergence,        // an iteration (undistortion, refraction) did not converge
+  kNoConvergence,            // an iteration (undistortion, refraction) did not converge
 };
 
 // A readable reason, e.g. for the CLI: "the point is behind the camera".

@@ -1,11 +1,11 @@
 #include "calib/refractive_camera.h"
 
+#include "core/options.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
 #include <utility>
-
-#include "core/options.h"
 
 namespace footscan {
 
@@ -44,10 +44,10 @@ RefractiveCamera::RefractiveCamera(PinholeCamera pinhole, const Rigid3d& cam_fro
 
 ProjectionResult RefractiveCamera::Project(const Eigen::Vector3d& point_in_world) const {
   ProjectionResult result;
-  result.status = RefractiveProject(pinhole_.params(), cam_from_world_.rotation.coeffs().data(),
-                                    cam_from_world_.translation.data(), plate_params_.data(),
-                                    plate_.refractive_index, point_in_world.data(),
-                                    result.pixel.data());
+  result.status =
+      RefractiveProject(pinhole_.params(), cam_from_world_.rotation.coeffs().data(),
+                        cam_from_world_.translation.data(), plate_params_.data(),
+                        plate_.refractive_index, point_in_world.data(), result.pixel.data());
   return result;
 }
 
@@ -57,13 +57,13 @@ RefractiveJacobians RefractiveCamera::ProjectWithJacobians(
   using Jet = ceres::Jet<double, kPlate + kPlateNumParams>;
   Jet point[3], intrinsics[kPinholeNumParams], plate[kPlateNumParams], q[4], t[3], pixel[2];
   for (int i = 0; i < 3; ++i) point[i] = Jet(point_in_world[i], kPoint + i);
-  for (int i = 0; i < kPinholeNumParams; ++i) intrinsics[i] = Jet(pinhole_.params()[i], kIntrinsics + i);
+  for (int i = 0; i < kPinholeNumParams; ++i)
+    intrinsics[i] = Jet(pinhole_.params()[i], kIntrinsics + i);
   for (int i = 0; i < kPlateNumParams; ++i) plate[i] = Jet(plate_params_[i], kPlate + i);
   for (int i = 0; i < 4; ++i) q[i] = Jet(cam_from_world_.rotation.coeffs()[i]);
   for (int i = 0; i < 3; ++i) t[i] = Jet(cam_from_world_.translation[i]);
   RefractiveJacobians result;
-  result.status =
-      RefractiveProject(intrinsics, q, t, plate, plate_.refractive_index, point, pixel);
+  result.status = RefractiveProject(intrinsics, q, t, plate, plate_.refractive_index, point, pixel);
   if (result.status != ProjectionStatus::kOk) return result;
   for (int row = 0; row < 2; ++row) {
     result.pixel[row] = pixel[row].a;
@@ -83,9 +83,9 @@ RefractedRay RefractiveCamera::TracePixel(const Eigen::Vector2d& pixel) const {
     return ray;
   }
   ray.direction_air = (cam_from_world_.rotation.inverse() * *direction_in_cam).normalized();
-  ray.status = RefractThroughPlate(plate_params_.data(), plate_.refractive_index,
-                                   ray.center.data(), ray.direction_air.data(),
-                                   ray.top_point.data(), ray.direction_out.data());
+  ray.status =
+      RefractThroughPlate(plate_params_.data(), plate_.refractive_index, ray.center.data(),
+                          ray.direction_air.data(), ray.top_point.data(), ray.direction_out.data());
   if (ray.status != ProjectionStatus::kOk) return ray;
   // The segment inside the glass, for callers that draw or check the path.
   const Eigen::Vector3d& n = plate_.normal;

@@ -27,17 +27,16 @@
 // the exact derivative dk = -h_theta / h_k (implicit function theorem).
 #pragma once
 
-#include <ceres/jet.h>
+#include "calib/pinhole_camera.h"
+#include "calib/projection.h"
+#include "core/rigid3.h"
 
 #include <Eigen/Core>
+#include <ceres/jet.h>
 
 #include <array>
 #include <cmath>
 #include <optional>
-
-#include "calib/pinhole_camera.h"
-#include "calib/projection.h"
-#include "core/rigid3.h"
 
 namespace footscan {
 
@@ -164,11 +163,11 @@ ProjectionStatus RefractThroughPlate(const T* plate, double refractive_index, co
 // The glass plate in the world frame, shared by all cameras under it.
 struct GlassPlate {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit, from the glass towards the foot
-  double offset_m = 0.0;            // top surface {x : normal . x = offset_m}, metres
-  double thickness_m = 0.012;       // metres, > 0
-  double refractive_index = 1.52;   // > 1, constant (datasheet)
-  double size_x_m = 0.45;           // extent along world x (informational), metres, > 0
-  double size_y_m = 0.30;           // extent along world y (informational), metres, > 0
+  double offset_m = 0.0;           // top surface {x : normal . x = offset_m}, metres
+  double thickness_m = 0.012;      // metres, > 0
+  double refractive_index = 1.52;  // > 1, constant (datasheet)
+  double size_x_m = 0.45;          // extent along world x (informational), metres, > 0
+  double size_y_m = 0.30;          // extent along world y (informational), metres, > 0
 
   std::array<double, kPlateNumParams> ToArray() const;
   // Throws InvalidArgument naming the field: "GlassPlate::thickness_m = -0.01: must be > 0".
@@ -184,12 +183,12 @@ struct WorldRay {
 // The whole path of a pixel's ray through the plate (for tests, rendering and debugging).
 struct RefractedRay {
   ProjectionStatus status = ProjectionStatus::kOk;
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();        // camera centre, world
-  Eigen::Vector3d direction_air = Eigen::Vector3d::Zero();  // unit, below the plate
-  Eigen::Vector3d bottom_point = Eigen::Vector3d::Zero();   // enters the glass here
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();           // camera centre, world
+  Eigen::Vector3d direction_air = Eigen::Vector3d::Zero();    // unit, below the plate
+  Eigen::Vector3d bottom_point = Eigen::Vector3d::Zero();     // enters the glass here
   Eigen::Vector3d direction_glass = Eigen::Vector3d::Zero();  // unit, inside the glass
-  Eigen::Vector3d top_point = Eigen::Vector3d::Zero();       // leaves the glass here
-  Eigen::Vector3d direction_out = Eigen::Vector3d::Zero();   // unit, above the plate
+  Eigen::Vector3d top_point = Eigen::Vector3d::Zero();        // leaves the glass here
+  Eigen::Vector3d direction_out = Eigen::Vector3d::Zero();    // unit, above the plate
 };
 
 struct RefractiveJacobians {

@@ -1,5 +1,8 @@
 #include "calib/refractive_camera.h"
 
+#include "calib/example_rigs.h"
+#include "core/error.h"
+
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/numeric_diff_cost_function.h>
 #include <fmt/format.h>
@@ -10,9 +13,6 @@
 #include <numbers>
 #include <random>
 #include <vector>
-
-#include "calib/example_rigs.h"
-#include "core/error.h"
 
 namespace footscan {
 namespace {
@@ -28,11 +28,10 @@ PinholeCamera LabPinhole() {
 
 // A camera 0.35 m under the glass, a little off-centre and tilted, like the lab's below pods.
 RefractiveCamera LabRefractiveCamera(const GlassPlate& plate = GlassPlate{}) {
-  return RefractiveCamera(
-      LabPinhole(),
-      LookAt(Eigen::Vector3d(0.03, -0.02, -0.35), Eigen::Vector3d(0.0, 0.01, 0.0),
-             Eigen::Vector3d::UnitY()),
-      plate);
+  return RefractiveCamera(LabPinhole(),
+                          LookAt(Eigen::Vector3d(0.03, -0.02, -0.35),
+                                 Eigen::Vector3d(0.0, 0.01, 0.0), Eigen::Vector3d::UnitY()),
+                          plate);
 }
 
 // A plate tilted by 3 degrees, its top 5 mm above the world origin and 10 mm thick.
@@ -163,8 +162,7 @@ TEST(RefractiveCamera, DerivativesMatchNumericDifferentiation) {
   const Eigen::Vector3d t = camera.cam_from_world().translation;
   const double index = camera.plate().refractive_index;
   auto project = [&](const std::array<double, kPinholeNumParams>& intrinsics,
-                     const std::array<double, kPlateNumParams>& plate,
-                     const Eigen::Vector3d& at) {
+                     const std::array<double, kPlateNumParams>& plate, const Eigen::Vector3d& at) {
     Eigen::Vector2d pixel;
     EXPECT_EQ(RefractiveProject(intrinsics.data(), q.data(), t.data(), plate.data(), index,
                                 at.data(), pixel.data()),
@@ -236,13 +234,13 @@ TEST(RefractiveCamera, CeresAutodiffAgreesWithCeresNumericDiff) {
   Eigen::Vector3d point(-0.05, 0.03, 0.01);
   const RefractiveReprojection functor{Eigen::Vector2d(600.0, 500.0),
                                        camera.plate().refractive_index};
-  ceres::AutoDiffCostFunction<RefractiveReprojection, 2, kPinholeNumParams, 4, 3,
-                              kPlateNumParams, 3>
+  ceres::AutoDiffCostFunction<RefractiveReprojection, 2, kPinholeNumParams, 4, 3, kPlateNumParams,
+                              3>
       autodiff(new RefractiveReprojection(functor));
   ceres::NumericDiffOptions options;
   options.relative_step_size = 1e-6;
-  ceres::NumericDiffCostFunction<RefractiveReprojection, ceres::CENTRAL, 2, kPinholeNumParams, 4,
-                                 3, kPlateNumParams, 3>
+  ceres::NumericDiffCostFunction<RefractiveReprojection, ceres::CENTRAL, 2, kPinholeNumParams, 4, 3,
+                                 kPlateNumParams, 3>
       numeric(new RefractiveReprojection(functor), ceres::TAKE_OWNERSHIP, 2, options);
   const double* parameters[] = {intrinsics.data(), q.data(), t.data(), plate.data(), point.data()};
   const int sizes[] = {kPinholeNumParams, 4, 3, kPlateNumParams, 3};
@@ -292,27 +290,28 @@ TEST(RefractiveCamera, LateralShiftMatchesRefractionMd) {
 
 TEST(RefractiveCamera, SoleAppearsAbout4MmCloserAtNormalIncidence) {
   // A camera straight under the plate's centre; a point 5 cm above the glass, just off the axis.
-  const RefractiveCamera camera(LabPinhole(),
-                                LookAt(Eigen::Vector3d(0.0, 0.0, -0.35), Eigen::Vector3d::Zero(),
-                                       Eigen::Vector3d::UnitY()),
-                                GlassPlate{});
+  const RefractiveCamera camera(
+      LabPinhole(),
+      LookAt(Eigen::Vector3d(0.0, 0.0, -0.35), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY()),
+      GlassPlate{});
   const Eigen::Vector3d point(1e-4, 0.0, 0.05);
   const ProjectionResult result = camera.Project(point);
   ASSERT_TRUE(result.ok());
   const RefractedRay ray = camera.TracePixel(result.pixel);
   ASSERT_EQ(ray.status, ProjectionStatus::kOk);
   // Where the straight air ray reaches the point's lateral offset: its apparent height.
-  const double apparent_z = ray.center.z() + point.x() / ray.direction_air.x() * ray.direction_air.z();
+  const double apparent_z =
+      ray.center.z() + point.x() / ray.direction_air.x() * ray.direction_air.z();
   const double expected_shift_m = 0.012 * (1.0 - 1.0 / 1.52);  // paraxial: tau (1 - 1/n)
   EXPECT_NEAR(point.z() - apparent_z, expected_shift_m, 1e-6);
   EXPECT_NEAR((point.z() - apparent_z) * 1e3, 4.0, 0.2);  // REFRACTION.md: "about 4 mm"
 }
 
 TEST(RefractiveCamera, PointOnTheNormalThroughTheCameraProjectsToThePrincipalPoint) {
-  const RefractiveCamera camera(LabPinhole(),
-                                LookAt(Eigen::Vector3d(0.0, 0.0, -0.35), Eigen::Vector3d::Zero(),
-                                       Eigen::Vector3d::UnitY()),
-                                GlassPlate{});
+  const RefractiveCamera camera(
+      LabPinhole(),
+      LookAt(Eigen::Vector3d(0.0, 0.0, -0.35), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY()),
+      GlassPlate{});
   const RefractiveJacobians jacobians = camera.ProjectWithJacobians(Eigen::Vector3d(0, 0, 0.05));
   ASSERT_EQ(jacobians.status, ProjectionStatus::kOk);
   EXPECT_LT((jacobians.pixel - Eigen::Vector2d(642.0, 509.0)).norm(), 1e-9);
@@ -344,8 +343,8 @@ TEST(RefractiveCamera, PointsThatCannotBeSeenFailWithAReason) {
   EXPECT_FALSE(sideways.Unproject(Eigen::Vector2d(640.0, 1000.0)).has_value());
 
   // A camera above the plate is rejected by the class and reported by the function.
-  const Rigid3d above = LookAt(Eigen::Vector3d(0.0, 0.0, 0.4), Eigen::Vector3d::Zero(),
-                               Eigen::Vector3d::UnitY());
+  const Rigid3d above =
+      LookAt(Eigen::Vector3d(0.0, 0.0, 0.4), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
   EXPECT_THROW(RefractiveCamera(LabPinhole(), above, GlassPlate{}), InvalidArgument);
   // ... and so is one inside the glass.
   EXPECT_THROW(RefractiveCamera(LabPinhole(),
@@ -357,10 +356,10 @@ TEST(RefractiveCamera, PointsThatCannotBeSeenFailWithAReason) {
   const auto plate = GlassPlate{}.ToArray();
   const Eigen::Vector3d point(0.0, 0.0, 0.05);
   Eigen::Vector2d pixel;
-  EXPECT_EQ(RefractiveProject(intrinsics.data(), above.rotation.coeffs().data(),
-                              above.translation.data(), plate.data(), 1.52, point.data(),
-                              pixel.data()),
-            ProjectionStatus::kCameraNotBelowGlass);
+  EXPECT_EQ(
+      RefractiveProject(intrinsics.data(), above.rotation.coeffs().data(), above.translation.data(),
+                        plate.data(), 1.52, point.data(), pixel.data()),
+      ProjectionStatus::kCameraNotBelowGlass);
 }
 
 TEST(RefractiveCamera, UnnormalisedPlateNormalGivesTheSamePixel) {
@@ -369,11 +368,11 @@ TEST(RefractiveCamera, UnnormalisedPlateNormalGivesTheSamePixel) {
   auto plate = camera.plate().ToArray();
   for (int i = 0; i < 3; ++i) plate[i] *= 1.7;
   Eigen::Vector2d pixel;
-  ASSERT_EQ(RefractiveProject(camera.pinhole().params(),
-                              camera.cam_from_world().rotation.coeffs().data(),
-                              camera.cam_from_world().translation.data(), plate.data(), 1.52,
-                              point.data(), pixel.data()),
-            ProjectionStatus::kOk);
+  ASSERT_EQ(
+      RefractiveProject(camera.pinhole().params(), camera.cam_from_world().rotation.coeffs().data(),
+                        camera.cam_from_world().translation.data(), plate.data(), 1.52,
+                        point.data(), pixel.data()),
+      ProjectionStatus::kOk);
   EXPECT_LT((pixel - camera.Project(point).pixel).norm(), 1e-9);
 }
 

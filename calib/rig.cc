@@ -1,11 +1,11 @@
 #include "calib/rig.h"
 
+#include "core/error.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
 #include <set>
-
-#include "core/error.h"
 
 namespace footscan {
 
@@ -32,9 +32,9 @@ std::optional<RigProblem> FindPlateProblem(const GlassPlate& plate) {
     return RigProblem{"/plate/thickness_m", fmt::format("must be > 0, got {}", plate.thickness_m)};
   }
   if (!(plate.refractive_index > 1.0)) {
-    return RigProblem{"/plate/refractive_index",
-                      fmt::format("must be > 1 (glass is about 1.52), got {}",
-                                  plate.refractive_index)};
+    return RigProblem{
+        "/plate/refractive_index",
+        fmt::format("must be > 1 (glass is about 1.52), got {}", plate.refractive_index)};
   }
   if (!(plate.size_x_m > 0.0) || !(plate.size_y_m > 0.0)) {
     return RigProblem{"/plate/size_m", fmt::format("must be two numbers > 0, got [{}, {}]",
@@ -53,15 +53,19 @@ std::optional<RigProblem> FindIntrinsicsProblem(const RigCamera& camera, const s
     return RigProblem{path + "/image_size", fmt::format("must be two integers > 0, got [{}, {}]",
                                                         camera.width, camera.height)};
   }
-  if (!(in.fx > 0.0)) return RigProblem{path + "/intrinsics/fx", fmt::format("must be > 0, got {}", in.fx)};
-  if (!(in.fy > 0.0)) return RigProblem{path + "/intrinsics/fy", fmt::format("must be > 0, got {}", in.fy)};
+  if (!(in.fx > 0.0))
+    return RigProblem{path + "/intrinsics/fx", fmt::format("must be > 0, got {}", in.fx)};
+  if (!(in.fy > 0.0))
+    return RigProblem{path + "/intrinsics/fy", fmt::format("must be > 0, got {}", in.fy)};
   if (!(in.cx >= -0.5 && in.cx <= camera.width - 0.5)) {
-    return RigProblem{path + "/intrinsics/cx",
-                      fmt::format("must lie in the image, [-0.5, {}], got {}", camera.width - 0.5, in.cx)};
+    return RigProblem{
+        path + "/intrinsics/cx",
+        fmt::format("must lie in the image, [-0.5, {}], got {}", camera.width - 0.5, in.cx)};
   }
   if (!(in.cy >= -0.5 && in.cy <= camera.height - 0.5)) {
-    return RigProblem{path + "/intrinsics/cy",
-                      fmt::format("must lie in the image, [-0.5, {}], got {}", camera.height - 0.5, in.cy)};
+    return RigProblem{
+        path + "/intrinsics/cy",
+        fmt::format("must lie in the image, [-0.5, {}], got {}", camera.height - 0.5, in.cy)};
   }
   const std::array<double, kPinholeNumParams> params = in.ToArray();
   const char* names[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
@@ -99,9 +103,11 @@ std::optional<RigProblem> FindPlacementProblem(const RigCamera& camera, const st
                                   height, -plate->thickness_m)};
   }
   if (camera.role == CameraRole::kAbove && !(height > 0.0)) {
-    return RigProblem{path + "/cam_from_world",
-                      fmt::format("puts an \"above\" camera {:.4f} m from the glass top surface; it "
-                                  "must be above it (> 0)", height)};
+    return RigProblem{
+        path + "/cam_from_world",
+        fmt::format("puts an \"above\" camera {:.4f} m from the glass top surface; it "
+                    "must be above it (> 0)",
+                    height)};
   }
   return std::nullopt;
 }
@@ -140,8 +146,8 @@ std::optional<RigProblem> Rig::FindProblem() const {
 
 void Rig::Check() const {
   if (auto problem = FindProblem()) {
-    throw InvalidArgument(fmt::format("Rig \"{}\": {}: {}", name, problem->field,
-                                      problem->expectation));
+    throw InvalidArgument(
+        fmt::format("Rig \"{}\": {}: {}", name, problem->field, problem->expectation));
   }
 }
 
@@ -150,7 +156,8 @@ const RigCamera& Rig::Camera(camera_id_t id) const {
     if (camera.id == id) return camera;
   }
   std::string known;
-  for (const RigCamera& camera : cameras) known += (known.empty() ? "" : ", ") + std::to_string(camera.id);
+  for (const RigCamera& camera : cameras)
+    known += (known.empty() ? "" : ", ") + std::to_string(camera.id);
   throw NotFound(fmt::format("rig \"{}\" has no camera with id {} (its ids: {})", name, id, known));
 }
 
@@ -172,10 +179,10 @@ ProjectionResult Rig::Project(camera_id_t id, const Eigen::Vector3d& point_in_wo
   }
   if (!plate) throw FailedPrecondition("Rig::Project: a camera below the glass needs a plate");
   const std::array<double, kPlateNumParams> plate_params = plate->ToArray();
-  result.status = RefractiveProject(params.data(), camera.cam_from_world.rotation.coeffs().data(),
-                                    camera.cam_from_world.translation.data(), plate_params.data(),
-                                    plate->refractive_index, point_in_world.data(),
-                                    result.pixel.data());
+  result.status =
+      RefractiveProject(params.data(), camera.cam_from_world.rotation.coeffs().data(),
+                        camera.cam_from_world.translation.data(), plate_params.data(),
+                        plate->refractive_index, point_in_world.data(), result.pixel.data());
   return result;
 }
 

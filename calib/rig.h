@@ -8,18 +8,18 @@
 // (calib/rig_io.h, docs/formats-rig.md).
 #pragma once
 
+#include "calib/pinhole_camera.h"
+#include "calib/projection.h"
+#include "calib/refractive_camera.h"
+#include "core/rigid3.h"
+#include "core/types.h"
+
 #include <Eigen/Core>
 
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include "calib/pinhole_camera.h"
-#include "calib/projection.h"
-#include "calib/refractive_camera.h"
-#include "core/rigid3.h"
-#include "core/types.h"
 
 namespace footscan {
 
@@ -32,15 +32,15 @@ std::optional<CameraRole> ParseCameraRole(std::string_view name);
 inline constexpr std::string_view kPinholeBrownConradyModel = "pinhole_brown_conrady";
 
 struct RigCamera {
-  camera_id_t id = 0;                       // unique within the rig
-  std::string name;                         // unique, non-empty, e.g. "above-0-left"
-  CameraRole role = CameraRole::kAbove;     // side of the plate
-  std::string pod;                          // stereo pod it belongs to ("" = none)
-  int width = 0;                            // image width, px, > 0
-  int height = 0;                           // image height, px, > 0
+  camera_id_t id = 0;                    // unique within the rig
+  std::string name;                      // unique, non-empty, e.g. "above-0-left"
+  CameraRole role = CameraRole::kAbove;  // side of the plate
+  std::string pod;                       // stereo pod it belongs to ("" = none)
+  int width = 0;                         // image width, px, > 0
+  int height = 0;                        // image height, px, > 0
   std::string model = std::string(kPinholeBrownConradyModel);  // camera model name
-  BrownConradyIntrinsics intrinsics;        // OpenCV parameterisation
-  Rigid3d cam_from_world;                   // extrinsics
+  BrownConradyIntrinsics intrinsics;                           // OpenCV parameterisation
+  Rigid3d cam_from_world;                                      // extrinsics
 
   Eigen::Vector3d center_in_world() const { return cam_from_world.InverseTranslation(); }
   PinholeCamera Pinhole() const { return PinholeCamera(intrinsics, width, height); }
@@ -58,9 +58,9 @@ struct RigProblem {
 };
 
 struct Rig {
-  std::string name;                  // free text, e.g. "lab"
-  std::vector<RigCamera> cameras;    // at least one
-  std::optional<GlassPlate> plate;   // required if any camera is below the glass
+  std::string name;                 // free text, e.g. "lab"
+  std::vector<RigCamera> cameras;   // at least one
+  std::optional<GlassPlate> plate;  // required if any camera is below the glass
   RigTrigger trigger;
 
   // The first problem, or nullopt if the rig is valid: ids and names unique, intrinsics and

@@ -1,11 +1,11 @@
 #include "calib/rig_io.h"
 
+#include "core/error.h"
+#include "core/json_io.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
-
-#include "core/error.h"
-#include "core/json_io.h"
 
 namespace footscan {
 
@@ -50,7 +50,8 @@ Rigid3d ReadPose(const JsonReader& reader) {
   const Eigen::Quaterniond rotation(q[3], q[0], q[1], q[2]);  // Eigen's constructor takes w first
   if (!(std::abs(rotation.norm() - 1.0) <= 1e-6)) {
     reader.Fail("rotation_xyzw", fmt::format("expected a unit quaternion [x, y, z, w] (norm 1 +- "
-                                             "1e-6), got norm {}", rotation.norm()));
+                                             "1e-6), got norm {}",
+                                             rotation.norm()));
   }
   return Rigid3d(rotation, Vector3(reader, "translation_m"));
 }
@@ -61,19 +62,21 @@ RigCamera ReadCamera(const JsonReader& reader) {
   RigCamera camera;
   const long long id = reader.Get<long long>("id");
   if (id < 0 || id >= static_cast<long long>(kInvalidId<camera_id_t>)) {
-    reader.Fail("id", fmt::format("expected an integer in [0, {}), got {}",
-                                  kInvalidId<camera_id_t>, id));
+    reader.Fail("id",
+                fmt::format("expected an integer in [0, {}), got {}", kInvalidId<camera_id_t>, id));
   }
   camera.id = static_cast<camera_id_t>(id);
   camera.name = reader.Get<std::string>("name");
   const std::string role = reader.Get<std::string>("role");
   const std::optional<CameraRole> parsed_role = ParseCameraRole(role);
-  if (!parsed_role) reader.Fail("role", fmt::format("expected \"above\" or \"below\", got \"{}\"", role));
+  if (!parsed_role)
+    reader.Fail("role", fmt::format("expected \"above\" or \"below\", got \"{}\"", role));
   camera.role = *parsed_role;
   camera.pod = reader.GetOr<std::string>("pod", "");
   const std::vector<JsonReader> size = reader.Array("image_size");
   if (size.size() != 2) {
-    reader.Fail("image_size", fmt::format("expected [width, height], got {} elements", size.size()));
+    reader.Fail("image_size",
+                fmt::format("expected [width, height], got {} elements", size.size()));
   }
   camera.width = size[0].As<int>();
   camera.height = size[1].As<int>();
@@ -90,8 +93,8 @@ Rig RigFromJson(const nlohmann::json& json, const std::string& file) {
   root.ExpectOnlyKeys({"format", "version", "name", "trigger", "plate", "cameras"});
   const std::string format = root.Get<std::string>("format");
   if (format != kRigFormat) {
-    root.Fail("format", fmt::format("expected \"{}\", got \"{}\" (is this a rig file?)", kRigFormat,
-                                    format));
+    root.Fail("format",
+              fmt::format("expected \"{}\", got \"{}\" (is this a rig file?)", kRigFormat, format));
   }
   const int version = root.Get<int>("version");
   if (version != kRigFormatVersion) {
@@ -135,18 +138,25 @@ nlohmann::json RigToJson(const Rig& rig) {
     const BrownConradyIntrinsics& in = camera.intrinsics;
     const Eigen::Quaterniond& q = camera.cam_from_world.rotation;
     const Eigen::Vector3d& t = camera.cam_from_world.translation;
-    json["cameras"].push_back(
-        {{"id", camera.id},
-         {"name", camera.name},
-         {"role", CameraRoleName(camera.role)},
-         {"pod", camera.pod},
-         {"image_size", {camera.width, camera.height}},
-         {"model", camera.model},
-         {"intrinsics", {{"fx", in.fx}, {"fy", in.fy}, {"cx", in.cx}, {"cy", in.cy},
-                         {"k1", in.k1}, {"k2", in.k2}, {"p1", in.p1}, {"p2", in.p2},
-                         {"k3", in.k3}}},
-         {"cam_from_world", {{"rotation_xyzw", {q.x(), q.y(), q.z(), q.w()}},
-                             {"translation_m", {t.x(), t.y(), t.z()}}}}});
+    json["cameras"].push_back({{"id", camera.id},
+                               {"name", camera.name},
+                               {"role", CameraRoleName(camera.role)},
+                               {"pod", camera.pod},
+                               {"image_size", {camera.width, camera.height}},
+                               {"model", camera.model},
+                               {"intrinsics",
+                                {{"fx", in.fx},
+                                 {"fy", in.fy},
+                                 {"cx", in.cx},
+                                 {"cy", in.cy},
+                                 {"k1", in.k1},
+                                 {"k2", in.k2},
+                                 {"p1", in.p1},
+                                 {"p2", in.p2},
+                                 {"k3", in.k3}}},
+                               {"cam_from_world",
+                                {{"rotation_xyzw", {q.x(), q.y(), q.z(), q.w()}},
+                                 {"translation_m", {t.x(), t.y(), t.z()}}}}});
   }
   return json;
 }

@@ -15,12 +15,12 @@
 // precision, so save -> load gives back the same rig bit for bit.
 #pragma once
 
+#include "calib/rig.h"
+
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <string>
-
-#include "calib/rig.h"
 
 namespace footscan {
 

@@ -1,5 +1,9 @@
 #include "calib/rig_io.h"
 
+#include "calib/example_rigs.h"
+#include "core/error.h"
+#include "core/json_io.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -7,10 +11,6 @@
 #include <fstream>
 #include <functional>
 #include <string>
-
-#include "calib/example_rigs.h"
-#include "core/error.h"
-#include "core/json_io.h"
 
 namespace footscan {
 namespace {
@@ -105,61 +105,82 @@ TEST_F(RigIoTest, CheckedInLabRigFileMatchesTheGenerator) {
 }
 
 TEST_F(RigIoTest, ErrorsNameTheFileTheFieldAndTheExpectation) {
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][2]["intrinsics"]["fx"] = -1700.0; })
-                .find("/cameras/2/intrinsics/fx: must be > 0, got -1700"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][2]["intrinsics"]["fx"] = -1700.0;
+            }).find("/cameras/2/intrinsics/fx: must be > 0, got -1700"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["plate"]["normal"] = {0.0, 0.0, 1.2}; })
-                .find("/plate/normal: must be a unit vector"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["plate"]["normal"] = {0.0, 0.0, 1.2};
+            }).find("/plate/normal: must be a unit vector"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][5]["id"] = 1; })
-                .find("/cameras/5/id: duplicate camera id 1"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][5]["id"] = 1;
+            }).find("/cameras/5/id: duplicate camera id 1"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][6]["name"] = j["cameras"][0]["name"]; })
-                .find("/cameras/6/name: duplicate camera name"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][6]["name"] = j["cameras"][0]["name"];
+            }).find("/cameras/6/name: duplicate camera name"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j.erase("plate"); }).find("/cameras/8/role: is \"below\" but the rig has no \"plate\""),
+  EXPECT_NE(ReadError([](auto& j) {
+              j.erase("plate");
+            }).find("/cameras/8/role: is \"below\" but the rig has no \"plate\""),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["plate"]["thickness_m"] = -0.012; })
-                .find("/plate/thickness_m: must be > 0, got -0.012"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["plate"]["thickness_m"] = -0.012;
+            }).find("/plate/thickness_m: must be > 0, got -0.012"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["plate"]["refractive_index"] = 0.9; })
-                .find("/plate/refractive_index: must be > 1"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["plate"]["refractive_index"] = 0.9;
+            }).find("/plate/refractive_index: must be > 1"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][9]["cam_from_world"]["translation_m"] = {0.0, 0.0, -0.5}; })
-                .find("/cameras/9/cam_from_world: puts a \"below\" camera"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][9]["cam_from_world"]["translation_m"] = {0.0, 0.0, -0.5};
+            }).find("/cameras/9/cam_from_world: puts a \"below\" camera"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][0]["role"] = "sideways"; })
-                .find("/cameras/0/role: expected \"above\" or \"below\", got \"sideways\""),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][0]["role"] = "sideways";
+            }).find("/cameras/0/role: expected \"above\" or \"below\", got \"sideways\""),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][1]["intrinsics"]["focall"] = 1.0; }).find("focall"),
+  EXPECT_NE(
+      ReadError([](auto& j) { j["cameras"][1]["intrinsics"]["focall"] = 1.0; }).find("focall"),
+      std::string::npos);
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][1]["intrinsics"]["cx"] = "639.5";
+            }).find("/cameras/1/intrinsics/cx: expected a number, got"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][1]["intrinsics"]["cx"] = "639.5"; })
-                .find("/cameras/1/intrinsics/cx: expected a number, got"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][3]["intrinsics"].erase("k2");
+            }).find("/cameras/3/intrinsics/k2: missing (required)"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][3]["intrinsics"].erase("k2"); })
-                .find("/cameras/3/intrinsics/k2: missing (required)"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][4]["cam_from_world"]["rotation_xyzw"] = {0.0, 0.0, 0.0, 2.0};
+            }).find("/cameras/4/cam_from_world/rotation_xyzw: expected a unit quaternion"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][4]["cam_from_world"]["rotation_xyzw"] = {0.0, 0.0, 0.0, 2.0}; })
-                .find("/cameras/4/cam_from_world/rotation_xyzw: expected a unit quaternion"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][0]["image_size"] = {1280, 0};
+            }).find("/cameras/0/image_size: must be two integers > 0"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][0]["image_size"] = {1280, 0}; })
-                .find("/cameras/0/image_size: must be two integers > 0"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][0]["intrinsics"]["cx"] = 5000.0;
+            }).find("/cameras/0/intrinsics/cx: must lie in the image"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][0]["intrinsics"]["cx"] = 5000.0; })
-                .find("/cameras/0/intrinsics/cx: must lie in the image"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"][0]["model"] = "fisheye";
+            }).find("/cameras/0/model: must be \"pinhole_brown_conrady\""),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"][0]["model"] = "fisheye"; })
-                .find("/cameras/0/model: must be \"pinhole_brown_conrady\""),
-            std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["trigger"]["frame_rate_hz"] = 0.0; })
-                .find("/trigger/frame_rate_hz: must be > 0"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["trigger"]["frame_rate_hz"] = 0.0;
+            }).find("/trigger/frame_rate_hz: must be > 0"),
             std::string::npos);
   EXPECT_NE(ReadError([](auto& j) { j["version"] = 2; }).find("/version: expected 1, got 2"),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["format"] = "footscan-session"; }).find("/format: expected \"footscan-rig\""),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["format"] = "footscan-session";
+            }).find("/format: expected \"footscan-rig\""),
             std::string::npos);
-  EXPECT_NE(ReadError([](auto& j) { j["cameras"] = nlohmann::json::array(); })
-                .find("/cameras: must list at least one camera"),
+  EXPECT_NE(ReadError([](auto& j) {
+              j["cameras"] = nlohmann::json::array();
+            }).find("/cameras: must list at least one camera"),
             std::string::npos);
 }
 
@@ -190,7 +211,9 @@ TEST(Rig, LookupAndProjectByCameraId) {
   const Eigen::Vector3d point(0.05, 0.01, 0.0);
   const RigCamera& above = rig.Camera(1);
   EXPECT_LT((rig.Project(1, point).pixel -
-             above.Pinhole().ProjectFromCam(above.cam_from_world * point).pixel).norm(), 1e-12);
+             above.Pinhole().ProjectFromCam(above.cam_from_world * point).pixel)
+                .norm(),
+            1e-12);
   const RigCamera& below = rig.Camera(11);
   const RefractiveCamera refractive(below.Pinhole(), below.cam_from_world, *rig.plate);
   EXPECT_LT((rig.Project(11, point).pixel - refractive.Project(point).pixel).norm(), 1e-12);

@@ -58,9 +58,9 @@ nlohmann::json RigCheckJson(const Rig& rig, const std::string& file) {
 }
 
 std::string RigCheckText(const Rig& rig, const std::string& file) {
-  std::string text = fmt::format("{}: rig \"{}\" is valid: {} cameras, trigger \"{}\" at {} fps\n",
-                                 file, rig.name, rig.cameras.size(), rig.trigger.name,
-                                 rig.trigger.frame_rate_hz);
+  std::string text =
+      fmt::format("{}: rig \"{}\" is valid: {} cameras, trigger \"{}\" at {} fps\n", file, rig.name,
+                  rig.cameras.size(), rig.trigger.name, rig.trigger.frame_rate_hz);
   if (rig.plate) {
     const GlassPlate& p = *rig.plate;
     text += fmt::format(
@@ -76,12 +76,11 @@ std::string RigCheckText(const Rig& rig, const std::string& file) {
   for (const RigCamera& camera : rig.cameras) {
     const Eigen::Vector3d c = DisplayMm(camera.center_in_world());
     const Eigen::Vector3d d = ViewingDirection(camera);
-    text += fmt::format("{:>4}  {:<20} {:<6} {:<16} {:>10} {:>8.1f}  {:<28} [{:+.3f}, {:+.3f}, {:+.3f}]\n",
-                        camera.id, camera.name, CameraRoleName(camera.role),
-                        camera.pod.empty() ? "-" : camera.pod,
-                        fmt::format("{}x{}", camera.width, camera.height), camera.intrinsics.fx,
-                        fmt::format("[{:.1f}, {:.1f}, {:.1f}]", c.x(), c.y(), c.z()), d.x(), d.y(),
-                        d.z());
+    text += fmt::format(
+        "{:>4}  {:<20} {:<6} {:<16} {:>10} {:>8.1f}  {:<28} [{:+.3f}, {:+.3f}, {:+.3f}]\n",
+        camera.id, camera.name, CameraRoleName(camera.role), camera.pod.empty() ? "-" : camera.pod,
+        fmt::format("{}x{}", camera.width, camera.height), camera.intrinsics.fx,
+        fmt::format("[{:.1f}, {:.1f}, {:.1f}]", c.x(), c.y(), c.z()), d.x(), d.y(), d.z());
   }
   return text;
 }
@@ -134,17 +133,17 @@ std::string PointProjectionText(const PointProjection& p) {
     return fmt::format("point {} is not visible in {}: {}\n", point, camera,
                        ProjectionStatusMessage(p.status));
   }
-  std::string text = fmt::format("point {} -> pixel ({:.3f}, {:.3f}) in {}{}\n", point,
-                                 p.pixel.x(), p.pixel.y(), camera,
-                                 p.through_glass ? ", through the glass" : "");
+  std::string text = fmt::format("point {} -> pixel ({:.3f}, {:.3f}) in {}{}\n", point, p.pixel.x(),
+                                 p.pixel.y(), camera, p.through_glass ? ", through the glass" : "");
   if (p.through_glass) {
     const Eigen::Vector3d c = DisplayMm(p.glass_crossing_in_world);
     text += fmt::format("  the ray leaves the glass top surface at ({:.2f}, {:.2f}, {:.2f}) mm\n",
                         c.x(), c.y(), c.z());
   }
   if (!p.in_image) {
-    text += "  not visible: the pixel lies outside the image (pixel centres at integers, the "
-            "sensor spans [-0.5, width - 0.5] x [-0.5, height - 0.5])\n";
+    text +=
+        "  not visible: the pixel lies outside the image (pixel centres at integers, the "
+        "sensor spans [-0.5, width - 0.5] x [-0.5, height - 0.5])\n";
   }
   return text;
 }

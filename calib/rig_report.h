@@ -3,11 +3,11 @@
 // these, so tests can check the output without running the command).
 #pragma once
 
+#include "calib/rig.h"
+
 #include <nlohmann/json.hpp>
 
 #include <string>
-
-#include "calib/rig.h"
 
 namespace footscan {
 
@@ -20,12 +20,13 @@ std::string RigCheckText(const Rig& rig, const std::string& file);
 struct PointProjection {
   camera_id_t camera_id = 0;
   std::string camera_name;
-  bool through_glass = false;      // the camera is below the plate (refractive projection)
+  bool through_glass = false;  // the camera is below the plate (refractive projection)
   ProjectionStatus status = ProjectionStatus::kOk;
   Eigen::Vector3d point_in_world = Eigen::Vector3d::Zero();
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // valid if status == kOk
-  bool in_image = false;           // the pixel lies on the sensor
-  Eigen::Vector3d glass_crossing_in_world = Eigen::Vector3d::Zero();  // top surface, if through glass
+  bool in_image = false;                            // the pixel lies on the sensor
+  Eigen::Vector3d glass_crossing_in_world =
+      Eigen::Vector3d::Zero();  // top surface, if through glass
 
   bool visible() const { return status == ProjectionStatus::kOk && in_image; }
 };

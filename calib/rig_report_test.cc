@@ -1,9 +1,9 @@
 #include "calib/rig_report.h"
 
-#include <gtest/gtest.h>
-
 #include "calib/example_rigs.h"
 #include "core/error.h"
+
+#include <gtest/gtest.h>
 
 namespace footscan {
 namespace {

@@ -5,16 +5,16 @@
 // Both print JSON with --json. An invalid file is an error (exit 1, the message names the file,
 // the field and what was expected); a point that cannot be seen is an answer (exit 0, the
 // reason printed, "visible": false in JSON).
+#include "calib/rig_io.h"
+#include "calib/rig_report.h"
+#include "tools/command_registry.h"
+
 #include <CLI/CLI.hpp>
 
 #include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include "calib/rig_io.h"
-#include "calib/rig_report.h"
-#include "tools/command_registry.h"
 
 namespace footscan {
 namespace {
@@ -46,8 +46,10 @@ void SetupRig(CLI::App& app, const GlobalOptions& global) {
       "project", "Project a world point (metres) into a camera, through the glass if below it");
   project->add_option("file", args->file, "Rig file (JSON)")->required();
   project->add_option("--camera", args->camera_id, "Camera id")->required();
-  project->add_option("point", args->point, "World point X Y Z in metres (use -- before "
-                                            "negative values if needed)")
+  project
+      ->add_option("point", args->point,
+                   "World point X Y Z in metres (use -- before "
+                   "negative values if needed)")
       ->required()
       ->expected(3);
   project->callback([args, &global] {
