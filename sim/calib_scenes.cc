@@ -1,0 +1,193 @@
+#include "sim/calib_scenes.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <set>
+
+#include "core/error.h"
+#include "core/options.h"
+
+namespace footscan {
+
+namespace {
+
+BoardDefinition SmallCharuco(const std::string& id, double thickness_m) {
+  BoardDefinition board;
+  board.id = id;
+  board.type = BoardType::kCharuco;
+  board.squares_x = 7;
+  board.squares_y = 5;
+  board.square_size_m = 0.025;
+  board.marker_size_m = 0.018;
+  board.dictionary = "DICT_5X5_250";
+  board.margin_m = 0.008;
+  board.double_sided = DoubleSidedOptions{thickness_m, -1};
+  return board;
+}
+
+}  // namespace
+
+BoardDefinition CalibSceneOptions::DefaultMovingBoard() {
+  return SmallCharuco("moving-charuco-7x5-25mm", 0.004);
+}
+
+BoardDefinition CalibSceneOptions::DefaultGlassBoard() {
+  BoardDefinition board = SmallCharuco("glass-charuco-7x5-25mm", 0.003);
+  board.first_marker_id = 40;  // distinct from the moving board's 0..33
+  return board;
+}
+
+void CalibSceneOptions::Check() const {
+  moving_board.Check();
+  glass_board.Check();
+  OptionChecker check("CalibSceneOptions");
+  check.GreaterEqual("moving_poses", moving_poses, 0);
+  check.Greater("min_height_m", min_height_m, 0.0);
+  check.Greater("max_height_m", max_height_m, min_height_m);
+  check.GreaterEqual("volume_half_x_m", volume_half_x_m, 0.0);
+  check.GreaterEqual("volume_half_y_m", volume_half_y_m, 0.0);
+  check.InRange("max_tilt_rad", max_tilt_rad, 0.0, 1.2);
+  check.GreaterEqual("image_margin_px", image_margin_px, 0.0);
+  check.GreaterEqual("max_attempts", max_attempts, 1);
+  check.That("glass_board", glass_board.id, !glass_poses || glass_board.double_sided.has_value(),
+             "must be double-sided to be seen from above and below");
+  check.That("glass_board", glass_board.id, glass_board.id != moving_board.id,
+             "must have another id than moving_board");
+}
+
+const BoardDefinition& CalibScene::Board(const std::string& id) const {
+  for (const BoardDefinition& board : boards) {
+    if (board.id == id) return board;
+  }
+  throw NotFound(fmt::format("CalibScene: no board \"{}\"", id));
+}
+
+int CalibScene::FullViews(camera_id_t camera) const {
+  return static_cast<int>(std::count_if(sightings.begin(), sightings.end(),
+                                        [&](const BoardSighting& s) { return s.camera == camera; }));
+}
+
+bool SeesFullBoard(const Rig& rig, const RigCamera& camera, const BoardDefinition& board,
+                   BoardFace face, const Rigid3d& world_from_board, double margin_px) {
+  if (face == BoardFace::kBack && !board.double_sided) return false;
+  // The viewers of the front face are on board -z, those of the back face on +z.
+  const Eigen::Vector3d outward =
+      world_from_board.rotation * Eigen::Vector3d(0, 0, face == BoardFace::kFront ? -1.0 : 1.0);
+  const Eigen::Vector3d on_face =
+      world_from_board * Eigen::Vector3d(0, 0, face == BoardFace::kFront ? 0.0 : board.Thickness());
+  if (!((camera.center_in_world() - on_face).dot(outward) > 0.0)) return false;
+  const PinholeCamera pinhole = camera.Pinhole();
+  for (const Eigen::Vector3d& corner : BoardCornerPositions(board, face)) {
+    const ProjectionResult projection = rig.Project(camera.id, world_from_board * corner);
+    if (!projection.ok() || !pinhole.InImage(projection.pixel, margin_px)) return false;
+  }
+  return true;
+}
+
+namespace {
+
+// A rotation whose board -z (the front's viewing side) points along `facing`, turned in plane.
+Eigen::Matrix3d FacingRotation(const Eigen::Vector3d& facing, double in_plane_rad) {
+  const Eigen::Vector3d z_axis = -facing.normalized();
+  Eigen::Vector3d reference = std::abs(z_axis.x()) < 0.9 ? Eigen::Vector3d::UnitX()
+                                                         : Eigen::Vector3d::UnitY();
+  Eigen::Vector3d x_axis = (reference - reference.dot(z_axis) * z_axis).normalized();
+  x_axis = Eigen::AngleAxisd(in_plane_rad, z_axis) * x_axis;
+  Eigen::Matrix3d rotation;
+  rotation << x_axis, z_axis.cross(x_axis), z_axis;
+  return rotation;
+}
+
+// The lowest point of the board slab (pattern and margin, both faces) in the world.
+double LowestZ(const BoardDefinition& board, const Rigid3d& world_from_board) {
+  double lowest = 1e9;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d corner((i & 1) ? board.PatternWidth() + board.margin_m : -board.margin_m,
+                                 (i & 2) ? board.PatternHeight() + board.margin_m : -board.margin_m,
+                                 (i & 4) ? board.Thickness() : 0.0);
+    lowest = std::min(lowest, (world_from_board * corner).z());
+  }
+  return lowest;
+}
+
+Rigid3d DrawMovingPose(const RigCamera& camera, const CalibSceneOptions& options,
+                       std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const BoardDefinition& board = options.moving_board;
+  const Eigen::Vector3d center((2 * unit(rng) - 1) * options.volume_half_x_m,
+                               (2 * unit(rng) - 1) * options.volume_half_y_m,
+                               options.min_height_m +
+                                   unit(rng) * (options.max_height_m - options.min_height_m));
+  const Eigen::Vector3d to_camera = (camera.center_in_world() - center).normalized();
+  // Tilt away from facing the camera about a random axis perpendicular to it.
+  Eigen::Vector3d axis = to_camera.unitOrthogonal();
+  axis = Eigen::AngleAxisd(2 * std::numbers::pi * unit(rng), to_camera) * axis;
+  const Eigen::Vector3d facing =
+      Eigen::AngleAxisd(options.max_tilt_rad * unit(rng), axis) * to_camera;
+  const Eigen::Matrix3d rotation = FacingRotation(facing, std::numbers::pi * (2 * unit(rng) - 1));
+  const Eigen::Vector3d pattern_center(0.5 * board.PatternWidth(), 0.5 * board.PatternHeight(),
+                                       0.5 * board.Thickness());
+  return Rigid3d(Eigen::Quaterniond(rotation), center - rotation * pattern_center);
+}
+
+}  // namespace
+
+CalibScene MakeCalibScene(const Rig& rig, const CalibSceneOptions& options) {
+  rig.Check();
+  options.Check();
+  CalibScene scene;
+  scene.boards = {options.moving_board};
+  if (options.glass_poses) scene.boards.push_back(options.glass_board);
+  std::mt19937_64 rng(options.seed * 0x2545F4914F6CDD1Dull + 5);
+  for (int k = 0; k < options.moving_poses; ++k) {
+    const RigCamera& camera = rig.cameras[k % rig.cameras.size()];
+    bool found = false;
+    for (int attempt = 0; attempt < options.max_attempts && !found; ++attempt) {
+      const Rigid3d pose = DrawMovingPose(camera, options, rng);
+      if (LowestZ(options.moving_board, pose) < 0.002) continue;  // keep 2 mm above the glass
+      if (!SeesFullBoard(rig, camera, options.moving_board, BoardFace::kFront, pose,
+                         options.image_margin_px)) {
+        continue;
+      }
+      scene.poses.push_back({static_cast<int>(scene.poses.size()), options.moving_board.id, pose,
+                             false, camera.id});
+      found = true;
+    }
+    if (!found) {
+      throw NumericalError(fmt::format(
+          "MakeCalibScene: no pose of board \"{}\" fully visible to camera {} ({}) in {} "
+          "attempts; make the board smaller or the volume larger", options.moving_board.id,
+          camera.id, camera.name, options.max_attempts));
+    }
+  }
+  if (options.glass_poses) {
+    // Over every pod under the glass, and at the centre.
+    std::set<double> xs = {0.0};
+    for (const RigCamera& camera : rig.cameras) {
+      if (camera.role == CameraRole::kBelow) xs.insert(std::round(camera.center_in_world().x() * 1e6) / 1e6);
+    }
+    std::uniform_real_distribution<double> yaw(-0.3, 0.3);
+    for (double x : xs) {
+      scene.poses.push_back({static_cast<int>(scene.poses.size()), options.glass_board.id,
+                             BoardLyingOnGlass(options.glass_board, Eigen::Vector2d(x, 0.0), yaw(rng)),
+                             true, kInvalidId<camera_id_t>});
+    }
+  }
+  for (const CalibBoardPose& pose : scene.poses) {
+    const BoardDefinition& board = scene.Board(pose.board_id);
+    for (const RigCamera& camera : rig.cameras) {
+      for (BoardFace face : {BoardFace::kFront, BoardFace::kBack}) {
+        if (SeesFullBoard(rig, camera, board, face, pose.world_from_board, options.image_margin_px)) {
+          scene.sightings.push_back({pose.frameset, camera.id, face});
+        }
+      }
+    }
+  }
+  return scene;
+}
+
+}  // namespace footscan

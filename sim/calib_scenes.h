@@ -1,0 +1,78 @@
+// Calibration scenes: where the boards are in every frameset of a simulated calibration
+// session, with the ground truth of what every camera sees.
+//  - Moving poses: a ChArUco board (calib/board.h) held in the volume above the glass. Pose k
+//    aims at camera k mod N (round robin, so every camera gets its share): a random centre in
+//    the working volume (seeded), the printed face turned towards that camera with a random
+//    tilt and in-plane rotation, redrawn until the whole board is inside the camera's image.
+//    For cameras under the glass the board is double-sided or faces down, above the glass.
+//  - Glass poses: a double-sided board lying on the glass top (calib/board.h
+//    BoardLyingOnGlass), its front seen from above and its back through the glass from below,
+//    so the plate's position is observable (REFRACTION.md); one pose over each pod under the
+//    glass and one at the centre, with random yaw.
+// A pose is world_from_board (board frame of calib/board.h).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "calib/board.h"
+#include "calib/rig.h"
+#include "core/rigid3.h"
+
+namespace footscan {
+
+struct CalibSceneOptions {
+  BoardDefinition moving_board = DefaultMovingBoard();  // the hand-held board
+  BoardDefinition glass_board = DefaultGlassBoard();    // double-sided, lies on the glass
+  int moving_poses = 96;               // framesets with the moving board, >= 0
+  double min_height_m = 0.03;          // board centre height above the glass, metres, > 0
+  double max_height_m = 0.20;          // metres, > min_height_m
+  double volume_half_x_m = 0.12;       // centre within +-this of the plate centre along x
+  double volume_half_y_m = 0.08;       // and y, metres, >= 0
+  double max_tilt_rad = 0.45;          // random tilt away from facing the camera, [0, 1.2]
+  double image_margin_px = 10.0;       // every corner this far inside the image, >= 0
+  int max_attempts = 200;              // redraws per pose before giving up, >= 1
+  bool glass_poses = true;             // add the boards lying on the glass
+  uint64_t seed = 1;
+
+  static BoardDefinition DefaultMovingBoard();  // ChArUco 7 x 5, 25 mm, double-sided 4 mm
+  static BoardDefinition DefaultGlassBoard();   // ChArUco 7 x 5, 25 mm, double-sided 3 mm
+  void Check() const;  // throws InvalidArgument naming the field
+};
+
+struct CalibBoardPose {
+  int frameset = 0;             // index of the frameset (one pose per frameset)
+  std::string board_id;         // which board of the scene
+  Rigid3d world_from_board;
+  bool on_glass = false;        // lying on the glass top
+  camera_id_t aimed_at = kInvalidId<camera_id_t>;  // the camera a moving pose was drawn for
+};
+
+// Which face of a board a camera sees fully (all corners in the image, face towards it).
+struct BoardSighting {
+  int frameset = 0;
+  camera_id_t camera = 0;
+  BoardFace face = BoardFace::kFront;
+};
+
+struct CalibScene {
+  std::vector<BoardDefinition> boards;  // moving board first, then the glass board
+  std::vector<CalibBoardPose> poses;    // one per frameset
+  std::vector<BoardSighting> sightings;  // ground truth of the full-board views
+  const BoardDefinition& Board(const std::string& id) const;
+  int FullViews(camera_id_t camera) const;  // sightings of a camera
+};
+
+// Whether `camera` sees face `face` of the board at world_from_board entirely: every corner
+// projects (through the glass for cameras below it) at least margin_px inside the image, and
+// the face is turned towards the camera.
+bool SeesFullBoard(const Rig& rig, const RigCamera& camera, const BoardDefinition& board,
+                   BoardFace face, const Rigid3d& world_from_board, double margin_px);
+
+// Throws NumericalError naming the camera if no pose fully visible to it is found.
+CalibScene MakeCalibScene(const Rig& rig, const CalibSceneOptions& options = {});
+
+}  // namespace footscan
