@@ -111,3 +111,5 @@ BENCHMARK(BM_RefractiveUnproject);
 
 }  // namespace
 }  // namespace footscan
+
+BENCHMARK_MAIN();
