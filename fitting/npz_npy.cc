@@ -14,7 +14,8 @@
 namespace footscan {
 
 // Arrays are stored little-endian and copied as host values.
-static_assert(std::endian::native == std::endian::little, "footscan's npz code assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little,
+              "footscan's npz code assumes a little-endian host");
 
 namespace npy_internal {
 
