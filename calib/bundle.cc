@@ -74,6 +74,11 @@ bool IsRefractive(const BundleInput& input, int camera_index, bool refraction) {
   return refraction && input.cameras[camera_index].role == CameraRole::kBelow;
 }
 
+// The back face of the fixed board (the board lying on the glass) touches the top surface.
+bool OnTopSurface(const BundleInput& input, const CornerObservation& observation) {
+  return observation.pose_index == input.fixed_pose && observation.face == BoardFace::kBack;
+}
+
 // Residual (detected - projected) of one observation; nullopt if it cannot be projected.
 std::optional<Eigen::Vector2d> Residual(const BundleInput& input, const Parameters& parameters,
                                         const std::vector<Eigen::Vector3d>* corners,
@@ -84,7 +89,8 @@ std::optional<Eigen::Vector2d> Residual(const BundleInput& input, const Paramete
   Eigen::Vector2d residual;
   bool ok = false;
   if (IsRefractive(input, c, refraction)) {
-    internal::RefractiveCornerCost cost(observation.pixel, corner, parameters.refractive_index);
+    internal::RefractiveCornerCost cost(observation.pixel, corner, parameters.refractive_index,
+                                        OnTopSurface(input, observation));
     ok = cost(parameters.intrinsics[c].data(), parameters.cam_from_world[c].data(),
               parameters.world_from_board[observation.pose_index].data(),
               parameters.normal.data(), &parameters.offset, &parameters.thickness,
@@ -174,8 +180,10 @@ ProblemBlocks BuildProblem(const BundleInput& input, const BundleOptions& option
     double* camera = parameters->cam_from_world[c].data();
     double* board = parameters->world_from_board[observation.pose_index].data();
     if (IsRefractive(input, c, options.refraction)) {
-      problem->AddResidualBlock(internal::RefractiveCornerCost::Create(
-                                    observation.pixel, corner, parameters->refractive_index),
+      problem->AddResidualBlock(
+          internal::RefractiveCornerCost::Create(observation.pixel, corner,
+                                                 parameters->refractive_index,
+                                                 OnTopSurface(input, observation)),
                                 MakeLoss(options), intrinsics, camera, board,
                                 parameters->normal.data(), &parameters->offset,
                                 &parameters->thickness);
@@ -400,6 +408,7 @@ BundleResult RunBundleAdjustment(const BundleInput& input, const BundleOptions& 
     const ceres::Solver::Summary solver_summary = Solve(options, input.cameras.size(), &problem);
     result.summary.num_iterations += static_cast<int>(solver_summary.iterations.size());
     result.summary.termination = solver_summary.BriefReport();
+    FOOTSCAN_LOG_DEBUG("calib", "{}", solver_summary.FullReport());
     result.summary.final_rms_px = update_residuals();
     FOOTSCAN_LOG_INFO("calib", "bundle round {}: RMS {:.4f} px, {}", round,
                       result.summary.final_rms_px, solver_summary.BriefReport());

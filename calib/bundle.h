@@ -7,7 +7,8 @@
 // cameras above it as plain pinholes. The gauge is fixed by holding one board pose fixed (the
 // board lying on the glass defines the world frame) or, for plain image sets, one camera.
 //
-// Residual of one corner: the detected pixel minus the projection of the board corner
+// Residual of one corner: the detected pixel minus the projection of the board corner (the
+// back face of the fixed board on the glass is held on the top surface, bundle_costs.h)
 //   world_from_board * corner_in_board  (corner_in_board from BoardCornerPositions(face)),
 // under a robust loss; after each solve, corners whose error exceeds
 // max(outlier_min_px, outlier_sigmas * 1.4826 * median error) are dropped and the problem is

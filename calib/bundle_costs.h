@@ -54,18 +54,33 @@ class PinholeCornerCost {
 };
 
 // Plate parameters as three blocks: normal[3] (ceres::SphereManifold<3>), offset[1],
-// thickness[1], assembled into calib/refractive_camera.h's plate[5].
+// thickness[1], assembled into calib/refractive_camera.h's plate[5]. With `on_top_surface`
+// (the back face of the board lying on the glass) the corner is taken as touching the top
+// surface: it is moved along the normal onto it, p - (n . p - offset) n, so that a change of
+// the normal never puts the contact below the glass top, where it could not be seen.
 class RefractiveCornerCost {
  public:
   RefractiveCornerCost(const Eigen::Vector2d& pixel, const Eigen::Vector3d& corner_in_board,
-                       double refractive_index)
-      : pixel_(pixel), corner_(corner_in_board), refractive_index_(refractive_index) {}
+                       double refractive_index, bool on_top_surface)
+      : pixel_(pixel),
+        corner_(corner_in_board),
+        refractive_index_(refractive_index),
+        on_top_surface_(on_top_surface) {}
 
   template <typename T>
   bool operator()(const T* intrinsics, const T* cam_from_world, const T* world_from_board,
                   const T* normal, const T* offset, const T* thickness, T* residual) const {
     T point[3];
     BoardCornerInWorld(world_from_board, corner_, point);
+    if (on_top_surface_) {
+      using std::sqrt;
+      const T inverse_norm =
+          T(1) / sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+      const T unit[3] = {normal[0] * inverse_norm, normal[1] * inverse_norm,
+                         normal[2] * inverse_norm};
+      const T height = unit[0] * point[0] + unit[1] * point[1] + unit[2] * point[2] - offset[0];
+      for (int i = 0; i < 3; ++i) point[i] -= height * unit[i];
+    }
     const T plate[kPlateNumParams] = {normal[0], normal[1], normal[2], offset[0], thickness[0]};
     T projected[2];
     if (RefractiveProject(intrinsics, cam_from_world, cam_from_world + 4, plate,
@@ -79,16 +94,17 @@ class RefractiveCornerCost {
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& pixel,
                                      const Eigen::Vector3d& corner_in_board,
-                                     double refractive_index) {
+                                     double refractive_index, bool on_top_surface) {
     return new ceres::AutoDiffCostFunction<RefractiveCornerCost, 2, kPinholeNumParams, kPoseSize,
                                            kPoseSize, 3, 1, 1>(
-        new RefractiveCornerCost(pixel, corner_in_board, refractive_index));
+        new RefractiveCornerCost(pixel, corner_in_board, refractive_index, on_top_surface));
   }
 
  private:
   Eigen::Vector2d pixel_;
   Eigen::Vector3d corner_;
   double refractive_index_;
+  bool on_top_surface_;
 };
 
 }  // namespace footscan::internal
