@@ -112,91 +112,109 @@ double Falloff(const Projector& projector, double distance_m) {
   return ratio * ratio;
 }
 
-std::optional<ProjectorLight> LightFromAbove(const Projector& projector,
-                                             const std::array<double, kPinholeNumParams>& k,
-                                             const Eigen::Vector3d& point) {
+}  // namespace
+
+ProjectorLighting::ProjectorLighting(const Projector& projector, const GlassPlate* plate,
+                                     double glass_transmittance)
+    : projector_(projector),
+      plate_(plate),
+      transmittance_(glass_transmittance),
+      intrinsics_(projector.intrinsics.ToArray()),
+      center_(projector.center_in_world()) {
+  if (projector.role == CameraRole::kBelow && plate == nullptr) {
+    throw InvalidArgument(fmt::format(
+        "Projector[{}] is below the glass but the rig has no plate; add the plate to the rig",
+        projector.name));
+  }
   const Eigen::Quaterniond& q = projector.projector_from_world.rotation;
-  const double quaternion[4] = {q.x(), q.y(), q.z(), q.w()};
+  quaternion_[0] = q.x();
+  quaternion_[1] = q.y();
+  quaternion_[2] = q.z();
+  quaternion_[3] = q.w();
+  if (plate != nullptr) plate_params_ = plate->ToArray();
+  undistorted_ = true;
+  for (int i = 4; i < kPinholeNumParams; ++i) undistorted_ = undistorted_ && intrinsics_[i] == 0.0;
+}
+
+std::optional<ProjectorLight> ProjectorLighting::FromAbove(const Eigen::Vector3d& point) const {
   Eigen::Vector2d pixel;
-  if (!PinholeProject(k.data(), quaternion, projector.projector_from_world.translation.data(),
-                      point.data(), pixel.data())) {
+  if (!PinholeProject(intrinsics_.data(), quaternion_,
+                      projector_.projector_from_world.translation.data(), point.data(),
+                      pixel.data())) {
     return std::nullopt;
   }
-  const float value = projector.pattern.Sample(pixel);
+  const float value = projector_.pattern.Sample(pixel);
   if (value <= 0.0f) return std::nullopt;
-  const Eigen::Vector3d to_center = projector.center_in_world() - point;
+  const Eigen::Vector3d to_center = center_ - point;
   const double distance = to_center.norm();
   ProjectorLight light;
-  light.irradiance = projector.irradiance * value * Falloff(projector, distance);
+  light.irradiance = projector_.irradiance * value * Falloff(projector_, distance);
   light.to_light = to_center / distance;
   light.free_path_m = distance;
   return light;
 }
 
-std::optional<ProjectorLight> LightFromBelow(const Projector& projector,
-                                             const std::array<double, kPinholeNumParams>& k,
-                                             const GlassPlate& plate, double transmittance,
-                                             const Eigen::Vector3d& point_in) {
-  const Eigen::Quaterniond& q = projector.projector_from_world.rotation;
-  const double quaternion[4] = {q.x(), q.y(), q.z(), q.w()};
-  const auto plate_params = plate.ToArray();
+std::optional<ProjectorLight> ProjectorLighting::FromBelow(const Eigen::Vector3d& point_in) const {
+  const GlassPlate& plate = *plate_;
   // A point on the glass top (contact) may come out a hair below it from a ray hit.
   const double height = plate.normal.dot(point_in) - plate.offset_m;
   const Eigen::Vector3d point =
       height < 0.0 && height > -1e-5 ? Eigen::Vector3d(point_in - height * plate.normal)
                                      : point_in;
   Eigen::Vector2d pixel;
-  if (RefractiveProject(k.data(), quaternion, projector.projector_from_world.translation.data(),
-                        plate_params.data(), plate.refractive_index, point.data(),
+  if (RefractiveProject(intrinsics_.data(), quaternion_,
+                        projector_.projector_from_world.translation.data(), plate_params_.data(),
+                        plate.refractive_index, point.data(),
                         pixel.data()) != ProjectionStatus::kOk) {
     return std::nullopt;
   }
-  const float value = projector.pattern.Sample(pixel);
+  const float value = projector_.pattern.Sample(pixel);
   if (value <= 0.0f) return std::nullopt;
-  // The pixel's ray in air, refracted through the plate with the calibration model.
-  const auto normalized = BrownConradyUndistort(
-      k.data(), Eigen::Vector2d((pixel.x() - k[2]) / k[0], (pixel.y() - k[3]) / k[1]));
-  if (!normalized) return std::nullopt;
-  const Eigen::Vector3d center = projector.center_in_world();
-  const Eigen::Vector3d direction =
-      q.inverse() * Eigen::Vector3d(normalized->x(), normalized->y(), 1.0);
-  Eigen::Vector3d top_point, direction_out;
-  if (RefractThroughPlate(plate_params.data(), plate.refractive_index, center.data(),
-                          direction.data(), top_point.data(),
-                          direction_out.data()) != ProjectionStatus::kOk) {
-    return std::nullopt;
+  // The pixel's ray in air (the exact inverse of the projection). A parallel slab leaves the
+  // ray's direction unchanged, so the light reaches the point along the air direction; it left
+  // the glass top max(height, 0) / cos(angle) before the point.
+  Eigen::Vector2d normalized((pixel.x() - intrinsics_[2]) / intrinsics_[0],
+                             (pixel.y() - intrinsics_[3]) / intrinsics_[1]);
+  if (!undistorted_) {
+    const auto undistorted = BrownConradyUndistort(intrinsics_.data(), normalized);
+    if (!undistorted) return std::nullopt;
+    normalized = *undistorted;
   }
-  const Eigen::Vector3d to_exit = top_point - point;
-  const double free_path = to_exit.norm();
+  const Eigen::Vector3d direction =
+      (projector_.projector_from_world.rotation.inverse() *
+       Eigen::Vector3d(normalized.x(), normalized.y(), 1.0))
+          .normalized();
+  const double cosine = plate.normal.dot(direction);
+  if (!(cosine > 0.0)) return std::nullopt;
   ProjectorLight light;
-  light.irradiance = projector.irradiance * value * transmittance *
-                     Falloff(projector, (point - center).norm());
-  light.to_light = free_path > 1e-12 ? Eigen::Vector3d(to_exit / free_path)
-                                     : Eigen::Vector3d(-direction_out);
-  light.free_path_m = free_path;
+  light.irradiance = projector_.irradiance * value * transmittance_ *
+                     Falloff(projector_, (point - center_).norm());
+  light.to_light = -direction;
+  light.free_path_m = std::max(height, 0.0) / cosine;
   return light;
 }
 
-}  // namespace
+std::optional<ProjectorLight> ProjectorLighting::LightAt(const Eigen::Vector3d& point,
+                                                         const Eigen::Vector3d* normal) const {
+  if (projector_.role == CameraRole::kBelow) {
+    // Refraction in a 12 mm plate turns the path by far less than the 3 degrees of slack.
+    if (normal != nullptr && normal->dot((center_ - point).normalized()) < -0.05) {
+      return std::nullopt;
+    }
+    return FromBelow(point);
+  }
+  if (plate_ != nullptr && plate_->normal.dot(point) < plate_->offset_m - 1e-9) {
+    return std::nullopt;  // below the glass top: the plate is in the way
+  }
+  if (normal != nullptr && normal->dot(center_ - point) <= 0.0) return std::nullopt;
+  return FromAbove(point);
+}
 
 std::optional<ProjectorLight> ProjectorLightAt(const Projector& projector,
                                                const GlassPlate* plate,
                                                double glass_transmittance,
                                                const Eigen::Vector3d& point_in_world) {
-  const auto k = projector.intrinsics.ToArray();
-  if (projector.role == CameraRole::kBelow) {
-    if (plate == nullptr) {
-      throw InvalidArgument(fmt::format(
-          "Projector[{}] is below the glass but the rig has no plate; add the plate to the rig",
-          projector.name));
-    }
-    return LightFromBelow(projector, k, *plate, glass_transmittance, point_in_world);
-  }
-  if (plate != nullptr &&
-      plate->normal.dot(point_in_world) < plate->offset_m - 1e-9) {
-    return std::nullopt;  // below the glass top: the plate is in the way
-  }
-  return LightFromAbove(projector, k, point_in_world);
+  return ProjectorLighting(projector, plate, glass_transmittance).LightAt(point_in_world);
 }
 
 }  // namespace footscan

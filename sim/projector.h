@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -74,9 +75,35 @@ struct ProjectorLight {
   double free_path_m = 0.0;              // length of the path from the point that must be free
 };
 
-// nullopt if the point is outside the pattern, behind the projector, or on the other side of
-// the plate (points below the glass top get no light from projectors). `plate` is needed for
-// projectors below the glass (InvalidArgument otherwise).
+// A projector prepared for many light queries (parameters unpacked once).
+class ProjectorLighting {
+ public:
+  // `plate` is needed for projectors below the glass (InvalidArgument otherwise) and must
+  // outlive this object, as must `projector`.
+  ProjectorLighting(const Projector& projector, const GlassPlate* plate,
+                    double glass_transmittance);
+
+  // nullopt if the point is outside the pattern, behind the projector, on the other side of
+  // the plate (points below the glass top get no light from projectors), or, if `normal` (unit,
+  // facing the viewer) is given, on a surface facing away from the projector.
+  std::optional<ProjectorLight> LightAt(const Eigen::Vector3d& point_in_world,
+                                        const Eigen::Vector3d* normal = nullptr) const;
+
+ private:
+  std::optional<ProjectorLight> FromAbove(const Eigen::Vector3d& point) const;
+  std::optional<ProjectorLight> FromBelow(const Eigen::Vector3d& point) const;
+
+  const Projector& projector_;
+  const GlassPlate* plate_;
+  double transmittance_;
+  std::array<double, kPinholeNumParams> intrinsics_;
+  double quaternion_[4];
+  std::array<double, kPlateNumParams> plate_params_{};
+  Eigen::Vector3d center_;
+  bool undistorted_;  // all distortion coefficients zero: unprojection is K^-1
+};
+
+// One query: ProjectorLighting(projector, plate, glass_transmittance).LightAt(point).
 std::optional<ProjectorLight> ProjectorLightAt(const Projector& projector,
                                                const GlassPlate* plate,
                                                double glass_transmittance,

@@ -37,26 +37,60 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kPacketSize = 16;
 
-// Traces rays in 16-ray packets: the first segment of every ray goes through rtcIntersect16,
-// continuations through the glass one ray at a time. `ray(i, &origin, &direction)` makes ray
-// i of `count`, `done(i, path)` receives its path.
+// Traces rays in 16-ray packets (rtcIntersect16): the first segments of all rays, then the
+// continuations of the rays that were refracted through the plate (a parallel slab is crossed
+// at most once). `ray(i, &origin, &direction)` makes ray i of `count`, `done(i, path)` receives
+// its path.
 template <typename MakeRay, typename Done>
 void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int count,
                     const MakeRay& ray, const Done& done) {
-  RayPacket16 packet;
+  constexpr double kSlack = SceneTracer::kGlassContactSlack;
+  constexpr double kRestart = SceneTracer::kRestartOffset;
+  RayPacket16 first, second;
   Eigen::Vector3d origins[kPacketSize], directions[kPacketSize];
+  Eigen::Vector3d exits[kPacketSize], refracted[kPacketSize];
+  bool through_glass[kPacketSize];
   for (int start = 0; start < count; start += kPacketSize) {
     const int lanes = std::min(kPacketSize, count - start);
-    packet.Reset();
+    first.Reset();
+    second.Reset();
     for (int lane = 0; lane < lanes; ++lane) {
       ray(start + lane, &origins[lane], &directions[lane]);
-      packet.Set(lane, origins[lane], directions[lane], 0.0,
-                 tracer.GlassEntry(origins[lane], directions[lane]) + 1e-6);
+      first.Set(lane, origins[lane], directions[lane], 0.0,
+                tracer.GlassEntry(origins[lane], directions[lane]) + kSlack);
     }
-    embree.Intersect(&packet, /*coherent=*/true);
+    embree.Intersect(&first, /*coherent=*/true);
+    bool any_glass = false;
     for (int lane = 0; lane < lanes; ++lane) {
-      done(start + lane,
-           tracer.Continue(origins[lane], directions[lane], packet.Hit(lane), true));
+      through_glass[lane] = false;
+      const RayHit hit = first.Hit(lane);
+      if (hit.hit() || !std::isfinite(first.rays.ray.tfar[lane])) continue;
+      if (tracer.PassGlass(origins[lane], directions[lane], &exits[lane], &refracted[lane])) {
+        through_glass[lane] = any_glass = true;
+        const Eigen::Vector3d restart = exits[lane] - kRestart * refracted[lane];
+        second.Set(lane, restart, refracted[lane], 0.0,
+                   tracer.GlassEntry(restart, refracted[lane]) + kSlack);
+      }
+    }
+    if (any_glass) embree.Intersect(&second, /*coherent=*/true);
+    for (int lane = 0; lane < lanes; ++lane) {
+      PathHit path;
+      if (through_glass[lane]) {
+        path.hit = second.Hit(lane);
+        path.direction = refracted[lane];
+        path.segment_origin = exits[lane];
+        path.point = exits[lane] + (path.hit.distance - kRestart) * refracted[lane];
+        path.depth_m = path.hit.distance - kRestart;
+        path.transmittance = tracer.scene().glass_transmittance;
+        path.glass_passes = 1;
+      } else {
+        path.hit = first.Hit(lane);
+        path.direction = directions[lane];
+        path.segment_origin = origins[lane];
+        path.point = origins[lane] + path.hit.distance * directions[lane];
+        path.depth_m = path.hit.distance;
+      }
+      done(start + lane, path);
     }
   }
 }

@@ -4,6 +4,8 @@
 // With --contact_sheet the binary first renders one frameset and writes its contact sheet.
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+
 #include <cstring>
 #include <string>
 
@@ -16,6 +18,15 @@
 
 namespace footscan {
 namespace {
+
+// CPU seconds used by the whole process (all threads): the shared CI machine's wall clock
+// also counts other jobs, so rates are reported per CPU second as well.
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+         1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
 
 const Rig& LabRig() {
   static const Rig rig = MakeExampleLabRig();
@@ -38,13 +49,16 @@ void BM_PrimaryRaysOneCore(benchmark::State& state) {
   options.ground_truth = false;
   options.sensor.noise = false;
   size_t rays = 0;
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     const FramesetRender frameset = RenderFrameset(scene, LabRig(), options);
     rays += frameset.summary.primary_rays;
     benchmark::DoNotOptimize(frameset.cameras.data());
   }
+  const double cpu = ProcessCpuSeconds() - cpu_start;
   state.counters["primary_rays_per_s"] =
       benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+  state.counters["primary_rays_per_cpu_s"] = static_cast<double>(rays) / cpu;
   SetNumThreads(0);
 }
 BENCHMARK(BM_PrimaryRaysOneCore)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
@@ -56,6 +70,7 @@ void BM_FramesetTwoCores(benchmark::State& state) {
   RenderOptions options;
   options.samples_per_axis = static_cast<int>(state.range(0));
   size_t primary = 0, shadow = 0;
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     const FramesetRender frameset = RenderFrameset(DemoScene(), LabRig(), options);
     primary += frameset.summary.primary_rays;
@@ -66,6 +81,9 @@ void BM_FramesetTwoCores(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(primary), benchmark::Counter::kIsRate);
   state.counters["shadow_rays_per_s"] =
       benchmark::Counter(static_cast<double>(shadow), benchmark::Counter::kIsRate);
+  // CPU seconds per frameset over both cores; / 2 is the wall time on 2 idle cores.
+  state.counters["cpu_s_per_frameset"] =
+      (ProcessCpuSeconds() - cpu_start) / static_cast<double>(state.iterations());
   SetNumThreads(0);
 }
 BENCHMARK(BM_FramesetTwoCores)

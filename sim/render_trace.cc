@@ -8,11 +8,6 @@ namespace footscan {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
-// Continuation rays start this far back inside the glass, so a surface lying on the glass top
-// (a board, the sole in contact) is hit at t = kRestartOffset instead of being skipped.
-constexpr double kRestartOffset = 1e-6;
-// Objects touching the glass top are hit before the ray enters the plate.
-constexpr double kGlassContactSlack = 1e-6;
 // Occlusion rays skip this much at both ends (BVH coordinates are single precision).
 constexpr double kShadowEpsilon = 1e-5;
 
@@ -29,6 +24,19 @@ SceneTracer::SceneTracer(const Scene& scene, const EmbreeScene& embree, const Gl
     plate_down_ = {-normal.x(), -normal.y(), -normal.z(), plate_->thickness_m - plate_->offset_m,
                    plate_->thickness_m};
   }
+  lights_.reserve(scene.projectors.size());
+  for (const Projector& projector : scene.projectors) {
+    lights_.emplace_back(projector, plate_, scene.glass_transmittance);
+  }
+}
+
+bool SceneTracer::PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                            Eigen::Vector3d* exit, Eigen::Vector3d* direction_out) const {
+  const auto& params = plate_->normal.dot(direction) > 0.0 ? plate_up_ : plate_down_;
+  return RefractThroughPlate(params.data(), plate_->refractive_index, origin.data(),
+                             direction.data(), exit->data(),
+                             direction_out->data()) == ProjectionStatus::kOk &&
+         InsideOutline(*exit);
 }
 
 bool SceneTracer::InsideOutline(const Eigen::Vector3d& point) const {
@@ -77,13 +85,8 @@ PathHit SceneTracer::Continue(const Eigen::Vector3d& origin, const Eigen::Vector
     }
     const double t_glass = GlassEntry(o, d);
     if (!std::isfinite(t_glass) || pass >= 2) return path;  // escaped
-    const auto& params = plate_->normal.dot(d) > 0.0 ? plate_up_ : plate_down_;
     Eigen::Vector3d exit, d_out;
-    if (RefractThroughPlate(params.data(), plate_->refractive_index, o.data(), d.data(),
-                            exit.data(), d_out.data()) != ProjectionStatus::kOk ||
-        !InsideOutline(exit)) {
-      return path;  // leaves through the plate's edge, into the frame: dark
-    }
+    if (!PassGlass(o, d, &exit, &d_out)) return path;  // leaves through the edge: dark
     path.transmittance *= scene_.glass_transmittance;
     ++path.glass_passes;
     path.segment_origin = exit;
@@ -98,9 +101,8 @@ double SceneTracer::Radiance(const PathHit& path, size_t* shadow_rays) const {
   if (!path.hit.hit()) return scene_.background_radiance * path.transmittance;
   const SurfacePoint surface = embree_.Surface(path.hit, path.point, path.direction);
   double irradiance = scene_.ambient_irradiance;
-  for (const Projector& projector : scene_.projectors) {
-    const auto light =
-        ProjectorLightAt(projector, plate_, scene_.glass_transmittance, path.point);
+  for (const ProjectorLighting& lighting : lights_) {
+    const auto light = lighting.LightAt(path.point, &surface.normal);
     if (!light) continue;
     const double cosine = surface.normal.dot(light->to_light);
     if (cosine <= 0.0) continue;

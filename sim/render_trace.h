@@ -8,6 +8,9 @@
 
 #include <Eigen/Core>
 
+#include <array>
+#include <vector>
+
 #include "calib/refractive_camera.h"
 #include "sim/embree_scene.h"
 #include "sim/scene.h"
@@ -38,11 +41,23 @@ class SceneTracer {
   double Radiance(const PathHit& path, size_t* shadow_rays) const;
 
   // Continues a path after its first segment was intersected elsewhere (packet tracing):
-  // `first` is the hit of the segment [0, t_far] that ends at the plate (or infinity).
+  // `first` is the hit of the segment [0, GlassEntry + kGlassContactSlack].
   PathHit Continue(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                    const RayHit& first, bool coherent) const;
   // Distance to where the ray enters the plate, or infinity if it does not.
   double GlassEntry(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) const;
+  // Refracts a ray that enters the plate through both surfaces: where it leaves and its new
+  // direction; false if it leaves through the plate's edge (into the frame).
+  bool PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                 Eigen::Vector3d* exit, Eigen::Vector3d* direction_out) const;
+
+  // Continuation rays start this far back inside the glass, so a surface lying on the glass
+  // top (a board, the sole in contact) is hit at t = kRestartOffset instead of being skipped.
+  static constexpr double kRestartOffset = 1e-6;
+  // Objects touching the glass top are hit before the ray enters the plate.
+  static constexpr double kGlassContactSlack = 1e-6;
+
+  const Scene& scene() const { return scene_; }
 
  private:
   bool InsideOutline(const Eigen::Vector3d& point) const;
@@ -50,6 +65,7 @@ class SceneTracer {
   const Scene& scene_;
   const EmbreeScene& embree_;
   const GlassPlate* plate_;
+  std::vector<ProjectorLighting> lights_;
   std::array<double, kPlateNumParams> plate_up_{};    // the plate as given (normal up)
   std::array<double, kPlateNumParams> plate_down_{};  // the same slab seen from above
 };
