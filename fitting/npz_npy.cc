@@ -340,7 +340,7 @@ NpyArray NpyArray::FromDoubles(std::vector<int64_t> shape, std::span<const doubl
                                       array.ShapeString(), array.num_elements(), values.size()));
   }
   array.data.resize(values.size() * sizeof(double));
-  std::memcpy(array.data.data(), values.data(), array.data.size());
+  if (!values.empty()) std::memcpy(array.data.data(), values.data(), array.data.size());
   return array;
 }
 
@@ -353,7 +353,7 @@ NpyArray NpyArray::FromInt32s(std::vector<int64_t> shape, std::span<const int32_
                                       array.ShapeString(), array.num_elements(), values.size()));
   }
   array.data.resize(values.size() * sizeof(int32_t));
-  std::memcpy(array.data.data(), values.data(), array.data.size());
+  if (!values.empty()) std::memcpy(array.data.data(), values.data(), array.data.size());
   return array;
 }
 
