@@ -5,7 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/mount.h>
+
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 
 #include "capture/session_reader.h"
 #include "capture/session_test_util.h"
@@ -209,6 +213,35 @@ TEST(RecorderTest, ACameraLostMidRecordingLeavesTheOthersComplete) {
   EXPECT_EQ(present[1], 15u);
   EXPECT_EQ(present[2], summary->cameras[2].frames);
   EXPECT_NE(reader->manifest().cameras[1].error.find("cable pulled"), std::string::npos);
+}
+
+TEST(RecorderTest, DiskFullStopsTheRecordingWithAValidSession) {
+  testing::TempDir dir("recorder_full");
+  const auto disk = dir.path() / "disk";
+  std::filesystem::create_directories(disk);
+  ASSERT_EQ(::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=6m"), 0)
+      << "mounting a tmpfs needs root: " << std::strerror(errno);
+  {
+    DefaultBackendOptions backends;
+    backends.aravis = false;
+    backends.sim_cameras = SimSpecs(2);
+    CameraManager manager = CameraManager::CreateDefault(backends);
+    nlohmann::json doc = ConfigJson(disk / "s", 2, "sim-trigger:rig", 0);
+    doc["writer"]["preallocate_bytes"] = 1 << 20;
+    Recorder recorder(manager, ParseOrDie(doc));
+    Expected<RecorderSummary> summary = recorder.Run();
+    ASSERT_TRUE(summary) << summary.status().ToString();
+    EXPECT_EQ(summary->stop_reason, "disk_full");
+    EXPECT_LT(summary->duration_s, 5.0);  // 6 MiB hold about 60 frames: well under a second
+    Expected<SessionReader> reader = SessionReader::Open(disk / "s");
+    ASSERT_TRUE(reader) << reader.status().ToString();
+    EXPECT_EQ(reader->manifest().stop_reason, "disk_full");
+    EXPECT_GT(reader->num_framesets(), 10u);
+    Expected<VerifyReport> verify = VerifySession(disk / "s");
+    ASSERT_TRUE(verify);
+    EXPECT_TRUE(verify->ok()) << verify->problems.front().ToString();
+  }
+  ::umount2(disk.c_str(), MNT_DETACH);
 }
 
 TEST(RecorderTest, ConfigurationErrorsNameTheField) {
