@@ -1,15 +1,15 @@
 #include "fitting/foot_measurements.h"
 
+#include "core/error.h"
+#include "core/options.h"
+#include "fitting/supr_model.h"
+
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
-
-#include "core/error.h"
-#include "core/options.h"
-#include "fitting/supr_model.h"
 
 namespace footscan {
 namespace {
@@ -129,11 +129,13 @@ FootMeasurements MeasureFoot(const VertexMatrix& vertices, const FaceMatrix& fac
   if (std::abs(lowest) > 0.005) {
     throw InvalidArgument(fmt::format(
         "MeasureFoot: the lowest point is at z = {:.4f} m; the foot must stand on z = 0 "
-        "(world frame, z up; models: FootModelToWorld)", lowest));
+        "(world frame, z up; models: FootModelToWorld)",
+        lowest));
   }
   // Foot axis: principal axis of the footprint hull, heel at the end under the leg.
   std::vector<Point2> projected;
-  for (Eigen::Index v = 0; v < vertices.rows(); ++v) projected.emplace_back(vertices(v, 0), vertices(v, 1));
+  for (Eigen::Index v = 0; v < vertices.rows(); ++v)
+    projected.emplace_back(vertices(v, 0), vertices(v, 1));
   Point2 centroid;
   Point2 axis = PrincipalAxis(ConvexHull(projected), centroid);
   const double top = vertices.col(2).maxCoeff();
@@ -186,8 +188,10 @@ FootMeasurements MeasureFoot(const VertexMatrix& vertices, const FaceMatrix& fac
                            const char* what) {
     std::vector<Point2> points = VerticalSection(vertices, faces, origin, normal);
     if (points.size() < 3) {
-      throw NumericalError(fmt::format("MeasureFoot: the {} section is empty; is the mesh a "
-                                       "foot on z = 0 with its axis along the footprint?", what));
+      throw NumericalError(
+          fmt::format("MeasureFoot: the {} section is empty; is the mesh a "
+                      "foot on z = 0 with its axis along the footprint?",
+                      what));
     }
     return points;
   };
@@ -209,9 +213,10 @@ FootMeasurements MeasureFoot(const VertexMatrix& vertices, const FaceMatrix& fac
   const std::vector<Point2> instep =
       section(m.heel_point + options.instep_station * length * along, along, "instep");
   m.instep_girth_m = Perimeter(ConvexHull(instep));
-  m.arch_height_m = std::max_element(instep.begin(), instep.end(), [](const Point2& a, const Point2& b) {
-                      return a.y() < b.y();
-                    })->y();
+  m.arch_height_m =
+      std::max_element(instep.begin(), instep.end(), [](const Point2& a, const Point2& b) {
+        return a.y() < b.y();
+      })->y();
   m.arch_height_index = m.truncated_length_m > 0 ? m.arch_height_m / m.truncated_length_m : 0;
   return m;
 }
@@ -236,7 +241,9 @@ std::string FootMeasurements::Table() const {
 }
 
 nlohmann::json FootMeasurements::ToJson() const {
-  const auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
+  const auto vec = [](const Eigen::Vector3d& v) {
+    return nlohmann::json::array({v.x(), v.y(), v.z()});
+  };
   return {{"format_version", 1},
           {"foot_length_m", foot_length_m},
           {"ball_width_m", ball_width_m},

@@ -14,14 +14,13 @@
 //   arch height index = arch height / truncated foot length (heel to MT along the axis)
 #pragma once
 
-#include <nlohmann/json.hpp>
-
-#include <Eigen/Core>
-
-#include <string>
-
 #include "core/mesh.h"
 #include "fitting/foot_model_builder.h"
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <string>
 
 namespace footscan {
 
@@ -52,8 +51,8 @@ struct FootMeasurements {
   Eigen::Vector3d medial_ball_point = Eigen::Vector3d::Zero();   // MT
   Eigen::Vector3d lateral_ball_point = Eigen::Vector3d::Zero();  // MF
 
-  std::string Table() const;        // a readable table in millimetres
-  nlohmann::json ToJson() const;    // metres, with "format_version"
+  std::string Table() const;      // a readable table in millimetres
+  nlohmann::json ToJson() const;  // metres, with "format_version"
 };
 
 // Measures a foot mesh (closed or with an opening at the leg). Throws InvalidArgument for an

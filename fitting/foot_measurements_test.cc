@@ -2,13 +2,13 @@
 // moved on the ground) and on the model's template with known parameters.
 #include "fitting/foot_measurements.h"
 
+#include "core/error.h"
+#include "fitting/foot_template.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
-
-#include "core/error.h"
-#include "fitting/foot_template.h"
 
 namespace footscan {
 namespace {
@@ -27,7 +27,8 @@ Mesh Box(double l, double w, double h) {
   const Eigen::Vector3d size(l, w, h), low(0, -w / 2, 0);
   for (int axis = 0; axis < 3; ++axis) {
     const int u = (axis + 1) % 3, v = (axis + 2) % 3;
-    const int nu = std::max(2, static_cast<int>(size(u) / 0.005)), nv = std::max(2, static_cast<int>(size(v) / 0.005));
+    const int nu = std::max(2, static_cast<int>(size(u) / 0.005)),
+              nv = std::max(2, static_cast<int>(size(v) / 0.005));
     for (const double side : {0.0, 1.0}) {
       const int base = static_cast<int>(points.size());
       for (int i = 0; i <= nu; ++i) {
@@ -111,7 +112,8 @@ TEST(FootMeasurements, BoxGivesItsSides) {
   // MT ties span the whole forefoot region (55-85 %): their centroid is at 70 %.
   EXPECT_NEAR(m.truncated_length_m, 0.70 * l, 0.003);
   EXPECT_NEAR(m.arch_height_index, h / m.truncated_length_m, 1e-12);
-  EXPECT_NEAR(std::abs(m.axis_direction.dot(Eigen::Vector3d(std::cos(0.5), std::sin(0.5), 0))), 1.0, 1e-9);
+  EXPECT_NEAR(std::abs(m.axis_direction.dot(Eigen::Vector3d(std::cos(0.5), std::sin(0.5), 0))), 1.0,
+              1e-9);
 }
 
 TEST(FootMeasurements, EllipsoidMatchesClosedForms) {

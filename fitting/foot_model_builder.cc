@@ -1,5 +1,10 @@
 #include "fitting/foot_model_builder.h"
 
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/options.h"
+#include "fitting/supr_forward.h"
+
 #include <Eigen/Dense>
 #include <Eigen/SVD>
 #include <fmt/format.h>
@@ -11,11 +16,6 @@
 #include <numeric>
 #include <random>
 #include <span>
-
-#include "core/error.h"
-#include "core/logging.h"
-#include "core/options.h"
-#include "fitting/supr_forward.h"
 
 namespace footscan {
 namespace {
@@ -50,9 +50,9 @@ FootShapeParams SampleFoot(Rng& rng) {
   p.heel_width_ratio = std::clamp(0.25 + 0.012 * breadth + rng.Normal(0, 0.005), 0.20, 0.30);
   p.ball_height_ratio = std::clamp(0.145 + 0.005 * breadth + rng.Normal(0, 0.005), 0.11, 0.19);
   p.arch_height_ratio = rng.Clamped(0.06, 0.01, 0.02, 0.10);
-  p.instep_height_ratio = std::clamp(0.25 + 0.006 * breadth + 0.4 * (p.arch_height_ratio - 0.06) +
-                                         rng.Normal(0, 0.007),
-                                     0.20, 0.30);
+  p.instep_height_ratio =
+      std::clamp(0.25 + 0.006 * breadth + 0.4 * (p.arch_height_ratio - 0.06) + rng.Normal(0, 0.007),
+                 0.20, 0.30);
   const std::array<double, 5> mean_tips = {1.0, 0.975, 0.93, 0.875, 0.815};
   const double greek = rng.Normal(0, 0.012);  // second toe relative to the big toe
   std::array<double, 5> tips{};
@@ -93,8 +93,8 @@ Population BuildPopulation(const std::vector<FootShapeParams>& feet) {
   population.breadth.resize(n);
   for (int s = 0; s < n; ++s) {
     const FootTemplate foot = BuildFootTemplate(feet[s]);
-    population.vertices.col(s) = Eigen::Map<const Eigen::VectorXd>(foot.vertices.data(),
-                                                                     3 * kFootNumVertices);
+    population.vertices.col(s) =
+        Eigen::Map<const Eigen::VectorXd>(foot.vertices.data(), 3 * kFootNumVertices);
     population.joints.col(s) =
         Eigen::Map<const Eigen::VectorXd>(foot.joints.data(), 3 * kFootNumJoints);
     population.length(s) = feet[s].length_m;
@@ -177,8 +177,7 @@ void FitJointRow(const Population& population, const Eigen::VectorXd& mean, int 
         };
         const double last = dev(candidates[k - 1]);
         for (int c = 0; c + 1 < k; ++c) a(3 * s + axis, c) = dev(candidates[c]) - last;
-        rhs(3 * s + axis) =
-            population.joints(3 * joint + axis, s) - joint_mean(axis) - last;
+        rhs(3 * s + axis) = population.joints(3 * joint + axis, s) - joint_mean(axis) - last;
       }
     }
     Eigen::VectorXd w(k);
@@ -410,8 +409,8 @@ Eigen::MatrixXd FitPoseCorrectives(const SuprModel& model) {
       for (const double angle : {-0.6, -0.4, -0.2, 0.2, 0.4, 0.6}) {
         const Eigen::Vector3d theta = angle * Eigen::Vector3d::Unit(axis);
         trial.posedirs.setZero();
-        double delta = (rest_volume - MeshVolume(Pose(trial, j, theta), model.faces, origin)) /
-                       support;
+        double delta =
+            (rest_volume - MeshVolume(Pose(trial, j, theta), model.faces, origin)) / support;
         // One secant refinement with the exact volume of the corrected pose.
         Eigen::Vector4d f;
         Eigen::Matrix3d unused;
@@ -430,7 +429,8 @@ Eigen::MatrixXd FitPoseCorrectives(const SuprModel& model) {
     }
     Eigen::MatrixXd a(features.size(), 4);
     Eigen::VectorXd b(features.size());
-    for (size_t s = 0; s < features.size(); ++s) a.row(s) = features[s].transpose(), b(s) = deltas[s];
+    for (size_t s = 0; s < features.size(); ++s)
+      a.row(s) = features[s].transpose(), b(s) = deltas[s];
     const Eigen::Vector4d k = (a.transpose() * a).ldlt().solve(a.transpose() * b);
     for (int v = 0; v < nv; ++v) {
       if (mask(v) == 0) continue;

@@ -15,12 +15,12 @@
 // docs/foot-model.md describes every rule and its numbers.
 #pragma once
 
+#include "fitting/foot_template.h"
+#include "fitting/supr_model.h"
+
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include "fitting/foot_template.h"
-#include "fitting/supr_model.h"
 
 namespace footscan {
 
@@ -44,11 +44,11 @@ struct FootModelBuildOptions {
 struct FootModelBuildSummary {
   int num_vertices = 0, num_faces = 0, num_joints = 0, num_shape_coeffs = 0;
   int population_size = 0;
-  double explained_variance = 0;   // share of the population's variance in the B components
+  double explained_variance = 0;         // share of the population's variance in the B components
   std::vector<double> component_rms_mm;  // RMS vertex displacement of beta_k = 1, mm
-  double size_correlation = 0;     // corr(beta_1, foot length) over the population
-  double width_correlation = 0;    // corr(beta_2, breadth ratio) over the population
-  double regressor_rms_error_mm = 0;  // joints from J_regressor vs the rules, population RMS
+  double size_correlation = 0;           // corr(beta_1, foot length) over the population
+  double width_correlation = 0;          // corr(beta_2, breadth ratio) over the population
+  double regressor_rms_error_mm = 0;     // joints from J_regressor vs the rules, population RMS
   long posedirs_nonzeros = 0;
   double build_seconds = 0;
 

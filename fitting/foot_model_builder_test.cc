@@ -3,15 +3,15 @@
 // byte-identical files per seed and a mirrored left foot.
 #include "fitting/foot_model_builder.h"
 
-#include <gtest/gtest.h>
-
-#include <filesystem>
-#include <span>
-
 #include "core/error.h"
 #include "core/file_util.h"
 #include "fitting/supr_forward.h"
 #include "fitting/supr_io.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <span>
 
 namespace footscan {
 namespace {
@@ -23,8 +23,8 @@ const FootModelBuild& DefaultBuild() {
 
 SuprPoints<double> Forward(const SuprModel& model, const std::vector<double>& pose,
                            const std::vector<double>& betas = {}) {
-  return SuprForward<double>(model, std::span<const double>(pose),
-                             std::span<const double>(betas), std::span<const double>())
+  return SuprForward<double>(model, std::span<const double>(pose), std::span<const double>(betas),
+                             std::span<const double>())
       .vertices;
 }
 
@@ -122,7 +122,8 @@ TEST(FootModelBuilder, PoseCorrectivesAreSparseAndKeepTheVolume) {
   origin /= n;
   const std::vector<double> rest(39, 0.0);
   const double v0 = VolumeAbout(Forward(model, rest), model.faces, origin);
-  for (const auto& [joint, angle] : std::vector<std::pair<int, double>>{{1, 0.5}, {1, -0.4}, {3, 0.5}}) {
+  for (const auto& [joint, angle] :
+       std::vector<std::pair<int, double>>{{1, 0.5}, {1, -0.4}, {3, 0.5}}) {
     std::vector<double> pose(39, 0.0);
     pose[3 * joint] = angle;  // flexion about the model's x axis
     const double with = VolumeAbout(Forward(model, pose), model.faces, origin);

@@ -16,15 +16,15 @@
 // base loops of the five toes (8 vertices for the big toe, 6 for the others).
 #include "fitting/foot_template.h"
 
+#include "core/options.h"
+#include "fitting/foot_template_internal.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <utility>
-
-#include "core/options.h"
-#include "fitting/foot_template_internal.h"
 
 namespace footscan {
 namespace foot_internal {
@@ -86,10 +86,11 @@ Eigen::Vector3d RingPoint(const RingSpec& ring, double alpha) {
   const double radial = -std::copysign(std::pow(std::abs(c), 2.0 / p), c);  // -1 at r_in
   const double across = std::copysign(std::pow(std::abs(s), 2.0 / p), s);   // +1 medial
   const double length = ring.r_out - ring.r_in;
-  const double r = radial < 0 ? ring.r_in + ring.widest_at * length * (1 + radial)
-                              : ring.r_in + length * (ring.widest_at + (1 - ring.widest_at) * radial);
-  const double x = ring.x_center +
-                   across * (across > 0 ? ring.half_width_medial : ring.half_width_lateral);
+  const double r = radial < 0
+                       ? ring.r_in + ring.widest_at * length * (1 + radial)
+                       : ring.r_in + length * (ring.widest_at + (1 - ring.widest_at) * radial);
+  const double x =
+      ring.x_center + across * (across > 0 ? ring.half_width_medial : ring.half_width_lateral);
   return ring.origin + r * ring.direction + Eigen::Vector3d(x, 0, 0);
 }
 
@@ -112,11 +113,17 @@ double RayToContour(const std::vector<Eigen::Vector2d>& contour, const Eigen::Ve
 // line, around the heel and forward along the sole beyond the pivot.
 std::vector<Eigen::Vector2d> HeelContour(const FootShapeParams& p, double pivot_y_ratio) {
   const double za = p.heel_protrusion_ratio;
-  const std::vector<Eigen::Vector2d> control = {
-      {za, pivot_y_ratio + 0.08}, {za, pivot_y_ratio}, {0.9 * za, 0.21},
-      {0.5 * za, 0.155},          {0.12 * za, 0.115},  {0.0, 0.075},
-      {0.005, 0.04},              {0.028, 0.012},      {0.075, 0.0},
-      {0.2, 0.0},                 {0.6, 0.0}};
+  const std::vector<Eigen::Vector2d> control = {{za, pivot_y_ratio + 0.08},
+                                                {za, pivot_y_ratio},
+                                                {0.9 * za, 0.21},
+                                                {0.5 * za, 0.155},
+                                                {0.12 * za, 0.115},
+                                                {0.0, 0.075},
+                                                {0.005, 0.04},
+                                                {0.028, 0.012},
+                                                {0.075, 0.0},
+                                                {0.2, 0.0},
+                                                {0.6, 0.0}};
   std::vector<Eigen::Vector2d> contour;
   constexpr int kSamples = 16;
   for (size_t i = 0; i + 1 < control.size(); ++i) {
@@ -142,11 +149,16 @@ struct FootProfiles {
 
 FootProfiles MakeProfiles(const FootShapeParams& p) {
   const double ih = p.instep_height_ratio, bh = p.ball_height_ratio;
-  return {{{0.39, ih + 0.025}, {0.5, ih}, {0.61, 0.5 * (ih + bh) + 0.006}, {0.70, bh},
-           {0.785, 0.11}},
-          {{0.39, 0.77}, {0.46, 0.79}, {0.535, 0.83}, {0.605, 0.91}, {0.665, 0.975}, {0.72, 1.0},
-           {0.785, 0.95}},
-          {{0.39, 0.45}, {0.5, 0.40}, {0.62, 0.40}, {0.72, 0.41}, {0.785, 0.39}}};
+  return {
+      {{0.39, ih + 0.025}, {0.5, ih}, {0.61, 0.5 * (ih + bh) + 0.006}, {0.70, bh}, {0.785, 0.11}},
+      {{0.39, 0.77},
+       {0.46, 0.79},
+       {0.535, 0.83},
+       {0.605, 0.91},
+       {0.665, 0.975},
+       {0.72, 1.0},
+       {0.785, 0.95}},
+      {{0.39, 0.45}, {0.5, 0.40}, {0.62, 0.40}, {0.72, 0.41}, {0.785, 0.39}}};
 }
 
 // Builder of the vertex and face lists with the construction's bookkeeping.
@@ -233,7 +245,6 @@ void LiftArch(const FootShapeParams& p, const FootProfiles& profiles, FootGeomet
   }
 }
 
-
 std::vector<double> NominalRingAngles() {
   std::vector<double> angles;
   for (int k = 0; k < kRingSize; ++k) angles.push_back(2 * kPi * k / kRingSize);
@@ -243,8 +254,8 @@ std::vector<double> NominalRingAngles() {
 // The web ring: top row p and bottom row q of columns medial (0) to lateral (11).
 struct WebRing {
   std::array<int, kWebColumns> top{}, bottom{};
-  std::vector<int> loop;        // p0, q0..q11, p11..p1 rotated to start at the smallest angle
-  std::vector<double> angles;   // nominal, increasing
+  std::vector<int> loop;       // p0, q0..q11, p11..p1 rotated to start at the smallest angle
+  std::vector<double> angles;  // nominal, increasing
   std::array<double, 5> toe_center_x{};
 };
 
@@ -267,8 +278,7 @@ FootVertexInfo WebColumnInfo(int c) {
 WebRing AddWebRing(const FootShapeParams& p, const FootProfiles& profiles, SweepBuilder& builder) {
   const double length = p.length_m, u = kWebStation;
   const double breadth = Profile(profiles.breadth, u) * p.ball_width_ratio * length;
-  const double x_medial =
-      Profile(profiles.medial_share, u) * breadth - p.foot_curve_ratio * length;
+  const double x_medial = Profile(profiles.medial_share, u) * breadth - p.foot_curve_ratio * length;
   std::array<double, 6> boundary{};
   double cumulative = 0;
   for (int t = 0; t <= 5; ++t) {
@@ -335,8 +345,8 @@ struct ToeAxis {
   double RadiusY(double f) const { return half_height * (1 - 0.2 * f) * thickness; }
   Eigen::Vector3d Center(double f) const {
     const double ground = RadiusY(f) + 0.0005;
-    const double y = base.y() + (ground - base.y()) * SmoothStep(0.0, 1.0, f) +
-                     curl * std::sin(kPi * f);
+    const double y =
+        base.y() + (ground - base.y()) * SmoothStep(0.0, 1.0, f) + curl * std::sin(kPi * f);
     return {base.x() - lateral_slope * f * free_length, y, base.z() + f * free_length};
   }
 };
@@ -380,10 +390,10 @@ ToeFrames AddToeTubes(const FootShapeParams& p, const WebRing& web, SweepBuilder
         Eigen::Vector2d direction(offset.x() / axis.half_width, offset.y() / axis.half_height);
         direction.normalize();
         const Eigen::Vector3d center = axis.Center(f);
-        ring.push_back(builder.AddVertex(
-            center + Eigen::Vector3d(axis.RadiusX(f) * direction.x(),
-                                     axis.RadiusY(f) * direction.y(), 0),
-            info));
+        ring.push_back(
+            builder.AddVertex(center + Eigen::Vector3d(axis.RadiusX(f) * direction.x(),
+                                                       axis.RadiusY(f) * direction.y(), 0),
+                              info));
       }
       builder.Band(previous, ring);
       previous = ring;
@@ -508,8 +518,8 @@ FootGeometry BuildFootGeometry(const FootShapeParams& p) {
     ring.r_out = pivot_y;
     const double half = 0.5 * Profile(profiles.breadth, u) * ball;
     const double share = Profile(profiles.medial_share, u);
-    const double bulge = p.medial_bulge_ratio * length * SmoothStep(0.39, 0.5, u) *
-                         (1 - SmoothStep(0.55, 0.68, u));
+    const double bulge =
+        p.medial_bulge_ratio * length * SmoothStep(0.39, 0.5, u) * (1 - SmoothStep(0.55, 0.68, u));
     ring.half_width_medial = 2 * half * share + bulge;
     ring.half_width_lateral = 2 * half * (1 - share);
     ring.x_center = -p.foot_curve_ratio * length * SmoothStep(0.45, 0.72, u);

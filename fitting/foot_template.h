@@ -14,6 +14,8 @@
 // last ring splits into five toe tubes closed at the tips.
 #pragma once
 
+#include "core/mesh.h"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -21,8 +23,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include "core/mesh.h"
 
 namespace footscan {
 
@@ -44,24 +44,24 @@ constexpr int FootToeDistal(int toe) { return 4 + 2 * toe; }
 // are a mean adult foot (Kouchi 2003; Witana et al. 2006, "Foot measurements from
 // three-dimensional scans").
 struct FootShapeParams {
-  double length_m = 0.26;          // heel to tip of the longest toe, m, in [0.15, 0.40]
-  double ball_width_ratio = 0.39;  // maximum forefoot breadth / length, in [0.30, 0.48]
-  double heel_width_ratio = 0.25;  // heel breadth at 16 % of the length / length, [0.18, 0.32]
-  double arch_height_ratio = 0.06;  // medial plantar arch clearance / length, [0, 0.12]
+  double length_m = 0.26;             // heel to tip of the longest toe, m, in [0.15, 0.40]
+  double ball_width_ratio = 0.39;     // maximum forefoot breadth / length, in [0.30, 0.48]
+  double heel_width_ratio = 0.25;     // heel breadth at 16 % of the length / length, [0.18, 0.32]
+  double arch_height_ratio = 0.06;    // medial plantar arch clearance / length, [0, 0.12]
   double instep_height_ratio = 0.25;  // dorsum height at 50 % of the length / length, [0.18, 0.32]
   double ball_height_ratio = 0.145;   // dorsum height over the ball (70 %) / length, [0.10, 0.20]
   // Tip of each toe (0 = big toe) as a fraction of the length, measured from the heel; the
   // longest toe defines the length, so the maximum is 1. Each in [0.70, 1].
   std::array<double, 5> toe_tip_ratio = {1.0, 0.975, 0.93, 0.875, 0.815};
-  double toe_thickness_scale = 1.0;  // toe radii scale, [0.7, 1.4]
-  double hallux_angle_rad = 0.10;    // big toe deviation towards the lateral side, [-0.1, 0.4]
-  double toe_splay_rad = 0.04;       // fan-out of the lesser toes, [-0.1, 0.2]
-  double ball_obliquity_ratio = 0.09;  // medial minus lateral MTP position / length, [0, 0.15]
-  double leg_width_ratio = 0.26;       // lower-leg breadth at the malleoli / length, [0.18, 0.34]
-  double leg_depth_ratio = 0.30;       // lower-leg depth (front to back) / length, [0.22, 0.38]
+  double toe_thickness_scale = 1.0;     // toe radii scale, [0.7, 1.4]
+  double hallux_angle_rad = 0.10;       // big toe deviation towards the lateral side, [-0.1, 0.4]
+  double toe_splay_rad = 0.04;          // fan-out of the lesser toes, [-0.1, 0.2]
+  double ball_obliquity_ratio = 0.09;   // medial minus lateral MTP position / length, [0, 0.15]
+  double leg_width_ratio = 0.26;        // lower-leg breadth at the malleoli / length, [0.18, 0.34]
+  double leg_depth_ratio = 0.30;        // lower-leg depth (front to back) / length, [0.22, 0.38]
   double heel_protrusion_ratio = 0.07;  // heel behind the Achilles line / length, [0.02, 0.12]
-  double medial_bulge_ratio = 0.0;     // extra medial midfoot breadth / length, [-0.03, 0.03]
-  double foot_curve_ratio = 0.0;       // forefoot adduction (lateral shift at the ball), [-0.04, 0.04]
+  double medial_bulge_ratio = 0.0;      // extra medial midfoot breadth / length, [-0.03, 0.03]
+  double foot_curve_ratio = 0.0;  // forefoot adduction (lateral shift at the ball), [-0.04, 0.04]
 
   // Throws InvalidArgument naming the field ("FootShapeParams::length_m = ...").
   void Check() const;
@@ -69,11 +69,11 @@ struct FootShapeParams {
 
 // The template mesh and its rig for one set of parameters.
 struct FootTemplate {
-  VertexMatrix vertices;          // V x 3, metres, model frame
-  FaceMatrix faces;               // F x 3, outward (counter-clockwise seen from outside)
+  VertexMatrix vertices;  // V x 3, metres, model frame
+  FaceMatrix faces;       // F x 3, outward (counter-clockwise seen from outside)
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> joints;  // J x 3 rest joints
-  Eigen::MatrixXd weights;        // V x J skinning weights, rows sum to 1, <= 4 non-zeros
-  std::vector<int> parents;       // J, parents[0] = -1
+  Eigen::MatrixXd weights;   // V x J skinning weights, rows sum to 1, <= 4 non-zeros
+  std::vector<int> parents;  // J, parents[0] = -1
   std::vector<std::string> joint_names;
   std::vector<int> leg_cut_loop;  // the 15 vertices of the opening, in order
 };

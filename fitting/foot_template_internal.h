@@ -2,12 +2,12 @@
 // (foot_template_rig.cc): where each vertex came from, which the skinning weights need.
 #pragma once
 
+#include "fitting/foot_template.h"
+
 #include <Eigen/Core>
 
 #include <array>
 #include <vector>
-
-#include "fitting/foot_template.h"
 
 namespace footscan::foot_internal {
 
@@ -28,7 +28,7 @@ struct FootGeometry {
   std::vector<FootVertexInfo> info;
   std::vector<int> leg_cut_loop;
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> joints;  // J x 3
-  std::array<double, 5> toe_center_x = {0, 0, 0, 0, 0};  // toe axes at the web, m
+  std::array<double, 5> toe_center_x = {0, 0, 0, 0, 0};              // toe axes at the web, m
 };
 
 FootGeometry BuildFootGeometry(const FootShapeParams& params);

@@ -9,13 +9,13 @@
 //   w_ankle = (1 - w_root)(1 - b),  w_ball = (1 - w_root) b (1 - sum_t m_t a_t),
 //   w_prox_t = (1 - w_root) b m_t a_t (1 - d_t),  w_dist_t = (1 - w_root) b m_t a_t d_t,
 // with S a smoothstep. Only the four largest per vertex are kept, renormalised to sum 1.
-#include <algorithm>
-#include <cmath>
-#include <numeric>
-
 #include "core/options.h"
 #include "fitting/foot_template.h"
 #include "fitting/foot_template_internal.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
 
 namespace footscan {
 namespace {
@@ -65,7 +65,8 @@ std::vector<int> FootJointParents() {
 
 std::vector<std::string> FootJointNames(std::string_view side) {
   std::vector<std::string> names;
-  for (const char* joint : {"root", "ankle", "ball"}) names.push_back(fmt::format("{}_{}", side, joint));
+  for (const char* joint : {"root", "ankle", "ball"})
+    names.push_back(fmt::format("{}_{}", side, joint));
   for (int t = 1; t <= 5; ++t) {
     names.push_back(fmt::format("{}_toe{}_proximal", side, t));
     names.push_back(fmt::format("{}_toe{}_distal", side, t));

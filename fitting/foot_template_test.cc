@@ -2,12 +2,12 @@
 // proportions, sparse normalised weights, and parameters that do what they say.
 #include "fitting/foot_template.h"
 
+#include "core/error.h"
+#include "core/mesh.h"
+
 #include <gtest/gtest.h>
 
 #include <set>
-
-#include "core/error.h"
-#include "core/mesh.h"
 
 namespace footscan {
 namespace {

@@ -1,11 +1,12 @@
 #include "fitting/subdivision.h"
 
+#include "core/error.h"
+#include "core/parallel.h"
+
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
 #include <fmt/format.h>
 
 #include <vector>
-
-#include "core/error.h"
 
 namespace footscan {
 namespace {
@@ -44,20 +45,28 @@ SubdivisionMap BuildLoopSubdivision(const FaceMatrix& faces, int num_vertices, i
   SubdivisionMap map;
   map.levels = levels;
   map.num_coarse_vertices = num_vertices;
-  std::vector<Eigen::Triplet<double>> entries;
-  int num_fine = 0;
+  // One subdivision run per batch of three coarse vertices, in parallel; the batches' entries
+  // are concatenated in order, so the result does not depend on the scheduling.
   const TriMesh coarse = MeshFromArrays(VertexMatrix::Zero(num_vertices, 3), faces);
-  for (int first = 0; first < num_vertices; first += 3) {
+  const size_t num_batches = (num_vertices + 2) / 3;
+  std::vector<std::vector<Eigen::Triplet<double>>> batch_entries(num_batches);
+  std::vector<int> batch_fine(num_batches, 0);
+  ParallelFor(0, num_batches, [&](size_t batch) {
+    const int first = static_cast<int>(3 * batch);
     const TriMesh fine = SubdivideBasis(coarse, first, levels);
-    num_fine = static_cast<int>(fine.n_vertices());
-    if (first == 0) map.fine_faces = MeshFaces(fine);
+    batch_fine[batch] = static_cast<int>(fine.n_vertices());
+    if (batch == 0) map.fine_faces = MeshFaces(fine);
     for (const auto vh : fine.vertices()) {
       const auto& p = fine.point(vh);
       for (int k = 0; k < 3 && first + k < num_vertices; ++k) {
-        if (std::abs(p[k]) > kDropBelow) entries.emplace_back(vh.idx(), first + k, p[k]);
+        if (std::abs(p[k]) > kDropBelow)
+          batch_entries[batch].emplace_back(vh.idx(), first + k, p[k]);
       }
     }
-  }
+  });
+  std::vector<Eigen::Triplet<double>> entries;
+  for (const auto& batch : batch_entries) entries.insert(entries.end(), batch.begin(), batch.end());
+  const int num_fine = batch_fine[0];
   map.fine_from_coarse.resize(num_fine, num_vertices);
   map.fine_from_coarse.setFromTriplets(entries.begin(), entries.end());
   return map;

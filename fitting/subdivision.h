@@ -12,10 +12,10 @@
 // 2 levels 4,151, 3 levels 16,541.
 #pragma once
 
+#include "core/mesh.h"
+
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
-
-#include "core/mesh.h"
 
 namespace footscan {
 

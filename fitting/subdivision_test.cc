@@ -3,20 +3,27 @@
 // close to the coarse one.
 #include "fitting/subdivision.h"
 
-#include <gtest/gtest.h>
-
-#include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
-
 #include "core/error.h"
 #include "fitting/foot_template.h"
+
+#include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
+#include <gtest/gtest.h>
 
 namespace footscan {
 namespace {
 
+// The two-level map of the default template, built once for the tests that only read it.
+const SubdivisionMap& TwoLevelMap() {
+  static const SubdivisionMap map =
+      BuildLoopSubdivision(BuildFootTemplate().faces, kFootNumVertices, 2);
+  return map;
+}
+
 TEST(Subdivision, MapEqualsOpenMeshLoopOnTheFoot) {
   const FootTemplate foot = BuildFootTemplate();
   for (int levels : {1, 2}) {
-    const SubdivisionMap map = BuildLoopSubdivision(foot.faces, kFootNumVertices, levels);
+    const SubdivisionMap map =
+        levels == 2 ? TwoLevelMap() : BuildLoopSubdivision(foot.faces, kFootNumVertices, levels);
     TriMesh reference = MeshFromArrays(foot.vertices, foot.faces);
     OpenMesh::Subdivider::Uniform::LoopT<TriMesh, double> loop;
     ASSERT_TRUE(loop(reference, levels));
@@ -31,7 +38,7 @@ TEST(Subdivision, MapEqualsOpenMeshLoopOnTheFoot) {
 
 TEST(Subdivision, SizesRowsAndOpeningAreAsExpected) {
   const FootTemplate foot = BuildFootTemplate();
-  const SubdivisionMap map = BuildLoopSubdivision(foot.faces, kFootNumVertices, 2);
+  const SubdivisionMap& map = TwoLevelMap();
   // V' = V + E per level: E = (3F + boundary) / 2 = (3 * 515 + 15) / 2 = 780 -> 1046, then
   // E = (3 * 2060 + 30) / 2 = 3105 -> 4151.
   EXPECT_EQ(map.num_fine_vertices(), 4151);
@@ -46,7 +53,7 @@ TEST(Subdivision, SizesRowsAndOpeningAreAsExpected) {
 
 TEST(Subdivision, SmoothFootStaysCloseToTheCoarseOne) {
   const FootTemplate foot = BuildFootTemplate();
-  const SubdivisionMap map = BuildLoopSubdivision(foot.faces, kFootNumVertices, 2);
+  const SubdivisionMap& map = TwoLevelMap();
   const VertexMatrix fine = map.Apply(foot.vertices);
   const Eigen::Vector3d coarse_extent =
       foot.vertices.colwise().maxCoeff() - foot.vertices.colwise().minCoeff();

@@ -1,15 +1,15 @@
 // `footscan measure MESH [--side right|left]`: standard foot measurements of a mesh standing on
 // z = 0 (world frame, z up, metres), defined in docs/measurements.md. Prints a table in
 // millimetres, or the measurements in metres as JSON with --json.
+#include "core/mesh_io.h"
+#include "fitting/foot_measurements.h"
+#include "tools/command_registry.h"
+
 #include <CLI/CLI.hpp>
 
 #include <iostream>
 #include <memory>
 #include <string>
-
-#include "core/mesh_io.h"
-#include "fitting/foot_measurements.h"
-#include "tools/command_registry.h"
 
 namespace footscan {
 namespace {

@@ -5,6 +5,15 @@
 //   footscan model export model.npz -o DIR        5 shapes and 5 poses, coarse and smooth
 // Meshes are written in the world frame (z up, heel to toe along +x), standing on z = 0,
 // unless --frame model; --subdivide N writes the Loop-subdivided companion instead.
+#include "core/error.h"
+#include "core/mesh_io.h"
+#include "fitting/foot_measurements.h"
+#include "fitting/foot_model_builder.h"
+#include "fitting/subdivision.h"
+#include "fitting/supr_forward.h"
+#include "fitting/supr_io.h"
+#include "tools/command_registry.h"
+
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -16,15 +25,6 @@
 #include <span>
 #include <string>
 #include <vector>
-
-#include "core/error.h"
-#include "core/mesh_io.h"
-#include "fitting/foot_model_builder.h"
-#include "fitting/subdivision.h"
-#include "fitting/supr_forward.h"
-#include "fitting/foot_measurements.h"
-#include "fitting/supr_io.h"
-#include "tools/command_registry.h"
 
 namespace footscan {
 namespace {
@@ -48,16 +48,18 @@ int JointIndex(const SuprModel& model, const std::string& name) {
     if (index >= 0 && index < model.num_joints()) return index;
   } catch (const std::exception&) {
   }
-  throw InvalidArgument(fmt::format("--pose: no joint '{}' (use a name from `footscan model info` "
-                                    "such as ankle or toe1_proximal, or an index 0..{})",
-                                    name, model.num_joints() - 1));
+  throw InvalidArgument(
+      fmt::format("--pose: no joint '{}' (use a name from `footscan model info` "
+                  "such as ankle or toe1_proximal, or an index 0..{})",
+                  name, model.num_joints() - 1));
 }
 
 // "ankle=0.3,0,0" -> pose[3j..3j+2].
 void ApplyPoseSpec(const SuprModel& model, const std::string& spec, std::vector<double>& pose) {
   const size_t equals = spec.find('=');
   if (equals == std::string::npos) {
-    throw InvalidArgument(fmt::format("--pose '{}': expected JOINT=X,Y,Z (axis-angle, radians)", spec));
+    throw InvalidArgument(
+        fmt::format("--pose '{}': expected JOINT=X,Y,Z (axis-angle, radians)", spec));
   }
   const int joint = JointIndex(model, spec.substr(0, equals));
   std::vector<double> values;
@@ -65,7 +67,8 @@ void ApplyPoseSpec(const SuprModel& model, const std::string& spec, std::vector<
   size_t start = 0;
   while (start <= rest.size()) {
     const size_t comma = rest.find(',', start);
-    const std::string item = rest.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::string item =
+        rest.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     try {
       values.push_back(std::stod(item));
     } catch (const std::exception&) {
@@ -75,7 +78,8 @@ void ApplyPoseSpec(const SuprModel& model, const std::string& spec, std::vector<
     start = comma + 1;
   }
   if (values.size() != 3) {
-    throw InvalidArgument(fmt::format("--pose '{}': expected 3 values, got {}", spec, values.size()));
+    throw InvalidArgument(
+        fmt::format("--pose '{}': expected 3 values, got {}", spec, values.size()));
   }
   for (int a = 0; a < 3; ++a) pose[3 * joint + a] = values[a];
 }
@@ -101,9 +105,10 @@ void WritePosed(const std::filesystem::path& path, const VertexMatrix& vertices,
 nlohmann::json InfoJson(const SuprModel& model) {
   nlohmann::json joints = nlohmann::json::array();
   for (int j = 0; j < model.num_joints(); ++j) {
-    joints.push_back({{"id", j},
-                      {"name", j < static_cast<int>(model.joint_names.size()) ? model.joint_names[j] : ""},
-                      {"parent", model.parents[j]}});
+    joints.push_back(
+        {{"id", j},
+         {"name", j < static_cast<int>(model.joint_names.size()) ? model.joint_names[j] : ""},
+         {"parent", model.parents[j]}});
   }
   nlohmann::json components = nlohmann::json::array();
   for (int k = 0; k < model.num_shape_coeffs(); ++k) {
@@ -121,11 +126,11 @@ nlohmann::json InfoJson(const SuprModel& model) {
 }
 
 std::string InfoText(const SuprModel& model) {
-  std::string text = fmt::format("{}: {} vertices, {} faces, {} joints ({} pose values), {} shape "
-                                 "coefficients\n",
-                                 model.name, model.num_vertices(), model.num_faces(),
-                                 model.num_joints(), 3 * model.num_joints(),
-                                 model.num_shape_coeffs());
+  std::string text = fmt::format(
+      "{}: {} vertices, {} faces, {} joints ({} pose values), {} shape "
+      "coefficients\n",
+      model.name, model.num_vertices(), model.num_faces(), model.num_joints(),
+      3 * model.num_joints(), model.num_shape_coeffs());
   text += fmt::format("posedirs non-zeros {}, skinning weights non-zeros {}\njoints:\n",
                       (model.posedirs.array() != 0).count(), (model.weights.array() != 0).count());
   // The tree, children indented under their parents.
@@ -220,7 +225,8 @@ void SetupPose(CLI::App& model_app, const GlobalOptions& global) {
     WritePosed(args->output, vertices, model, fine.get(), args->frame);
     const int nv = fine ? fine->num_fine_vertices() : model.num_vertices();
     if (global.json) {
-      std::cout << nlohmann::json{{"file", args->output}, {"vertices", nv}, {"frame", args->frame}}.dump(2)
+      std::cout << nlohmann::json{{"file", args->output}, {"vertices", nv}, {"frame", args->frame}}
+                       .dump(2)
                 << "\n";
     } else {
       std::cout << fmt::format("wrote {} ({} vertices, {} frame)\n", args->output, nv, args->frame);
@@ -245,14 +251,16 @@ std::vector<ExportItem> ExportItems() {
           {"pose-dorsiflexed", {}, {"ankle=-0.35,0,0"}},
           {"pose-plantarflexed", {}, {"ankle=0.5,0,0"}},
           {"pose-inverted", {}, {"ankle=0,0,0.3"}},
-          {"pose-toes-raised", {}, {"toe1_proximal=-0.6,0,0", "toe2_proximal=-0.5,0,0",
-                                    "toe3_proximal=-0.5,0,0", "toe4_proximal=-0.5,0,0",
-                                    "toe5_proximal=-0.5,0,0"}},
-          {"pose-toes-curled", {}, {"toe1_proximal=0.4,0,0", "toe1_distal=0.5,0,0",
-                                    "toe2_proximal=0.4,0,0", "toe2_distal=0.6,0,0",
-                                    "toe3_proximal=0.4,0,0", "toe3_distal=0.6,0,0",
-                                    "toe4_proximal=0.4,0,0", "toe4_distal=0.6,0,0",
-                                    "toe5_proximal=0.4,0,0", "toe5_distal=0.6,0,0"}}};
+          {"pose-toes-raised",
+           {},
+           {"toe1_proximal=-0.6,0,0", "toe2_proximal=-0.5,0,0", "toe3_proximal=-0.5,0,0",
+            "toe4_proximal=-0.5,0,0", "toe5_proximal=-0.5,0,0"}},
+          {"pose-toes-curled",
+           {},
+           {"toe1_proximal=0.4,0,0", "toe1_distal=0.5,0,0", "toe2_proximal=0.4,0,0",
+            "toe2_distal=0.6,0,0", "toe3_proximal=0.4,0,0", "toe3_distal=0.6,0,0",
+            "toe4_proximal=0.4,0,0", "toe4_distal=0.6,0,0", "toe5_proximal=0.4,0,0",
+            "toe5_distal=0.6,0,0"}}};
 }
 
 void SetupExport(CLI::App& model_app, const GlobalOptions& global) {
@@ -264,7 +272,8 @@ void SetupExport(CLI::App& model_app, const GlobalOptions& global) {
   out->add_option("-o,--output", args->output, "Directory to write into")->required();
   out->add_option("--subdivide", args->subdivide, "Levels of the smooth companion (0: none)");
   out->add_option("--format", *format, "ply or obj")->check(CLI::IsMember({"ply", "obj"}));
-  out->add_option("--frame", args->frame, "world or model")->check(CLI::IsMember({"world", "model"}));
+  out->add_option("--frame", args->frame, "world or model")
+      ->check(CLI::IsMember({"world", "model"}));
   out->callback([args, format, &global] {
     const SuprModel model = LoadSuprModel(args->model_file);
     std::filesystem::create_directories(args->output);
@@ -284,7 +293,8 @@ void SetupExport(CLI::App& model_app, const GlobalOptions& global) {
       WritePosed(coarse, vertices, model, nullptr, args->frame);
       files.push_back(coarse.string());
       if (fine) {
-        const auto smooth = std::filesystem::path(args->output) / (item.name + "-smooth." + *format);
+        const auto smooth =
+            std::filesystem::path(args->output) / (item.name + "-smooth." + *format);
         WritePosed(smooth, vertices, model, fine.get(), args->frame);
         files.push_back(smooth.string());
       }
