@@ -48,7 +48,11 @@ inline void ReexecUnderUmockdevIfNeeded(int argc, char** argv) {
   const char* preload = std::getenv("LD_PRELOAD");
   if (preload != nullptr && std::strstr(preload, "libumockdev-preload") != nullptr) return;
   // ASan insists on coming first in the library list; umockdev's preload comes first here.
-  setenv("ASAN_OPTIONS", "verify_asan_link_order=0", 0);
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  const std::string asan_options =
+      (asan != nullptr && *asan != '\0' ? std::string(asan) + ":" : "") +
+      "verify_asan_link_order=0";
+  setenv("ASAN_OPTIONS", asan_options.c_str(), 1);
   std::vector<char*> args;
   std::string wrapper = "umockdev-wrapper";
   args.push_back(wrapper.data());
