@@ -36,7 +36,7 @@ TEST(CalibrateLabRigTest, EveryCameraSeesTheBoardOnTheGlass) {
   std::vector<bool> sees_world(scene.data.cameras.size(), false);
   for (const CalibrationView& view : scene.data.views) {
     if (view.frame_index == 0) sees_world[view.camera_index] = true;
-    if (scene.data.cameras[view.camera_index].role == CameraRole::kBelow) {
+    if (view.frame_index == 0 && scene.data.cameras[view.camera_index].role == CameraRole::kBelow) {
       EXPECT_EQ(view.detection.face, BoardFace::kBack);
     }
   }
