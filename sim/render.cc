@@ -49,7 +49,7 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
   RayPacket16 first, second;
   Eigen::Vector3d origins[kPacketSize], directions[kPacketSize];
   Eigen::Vector3d exits[kPacketSize], refracted[kPacketSize];
-  bool through_glass[kPacketSize];
+  bool through_glass[kPacketSize], escaped_below[kPacketSize];
   for (int start = 0; start < count; start += kPacketSize) {
     const int lanes = std::min(kPacketSize, count - start);
     first.Reset();
@@ -64,7 +64,13 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
     for (int lane = 0; lane < lanes; ++lane) {
       through_glass[lane] = false;
       const RayHit hit = first.Hit(lane);
+      escaped_below[lane] = false;
       if (hit.hit() || !std::isfinite(first.rays.ray.tfar[lane])) continue;
+      if (tracer.EscapesBelow(origins[lane], directions[lane],
+                              first.rays.ray.tfar[lane] - kSlack)) {
+        escaped_below[lane] = true;
+        continue;
+      }
       if (tracer.PassGlass(origins[lane], directions[lane], &exits[lane], &refracted[lane])) {
         through_glass[lane] = any_glass = true;
         const Eigen::Vector3d restart = exits[lane] - kRestart * refracted[lane];
@@ -89,6 +95,10 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
         path.segment_origin = origins[lane];
         path.point = origins[lane] + path.hit.distance * directions[lane];
         path.depth_m = path.hit.distance;
+        if (escaped_below[lane]) {
+          path.transmittance = tracer.scene().glass_transmittance;
+          path.glass_passes = 1;
+        }
       }
       done(start + lane, path);
     }

@@ -221,3 +221,46 @@ TEST(RenderTest, RejectsBadOptionsAndBelowGlassProjectorWithoutPlate) {
 
 }  // namespace
 }  // namespace footscan
+
+namespace footscan {
+namespace {
+
+// Looking down at the empty plate: through the glass the camera sees the dark room attenuated
+// by one pass, outside it the frame bars (not foreground) and the unattenuated background.
+TEST(RenderTest, EmptyPlateShowsBackgroundThroughTheGlassAndTheFrame) {
+  const RigCamera camera = render_test::SmallCamera(
+      1, CameraRole::kAbove, LookAt({0.0, -0.45, 0.30}, {0.0, -0.16, 0.0}, {0, 0, 1}), 160, 128,
+      200.0);
+  const Rig rig = render_test::OneCameraRig(camera, /*with_plate=*/true);
+  Scene scene;
+  scene.background_radiance = 0.1;
+  scene.ambient_irradiance = 1.0;
+  RenderOptions options;
+  options.samples_per_axis = 1;
+  options.sensor.noise = false;
+  options.keep_signal = true;
+  const CameraRender render = RenderFrameset(scene, rig, options).cameras[0];
+  const double gain = options.sensor.gain_dn, t = scene.glass_transmittance;
+  // One (jittered) sample per pixel: every pixel is exactly one of four radiances.
+  int glass = 0, frame = 0, other = 0;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      EXPECT_EQ(render.mask.Row(y)[x], 0);
+      const double signal = render.signal_dn(y, x);
+      if (std::abs(signal - gain * 0.1 * t) < 1e-3) {
+        ++glass;  // the dark room through the plate
+      } else if (std::abs(signal - gain * scene.frame.albedo) < 1e-3) {
+        ++frame;
+      } else if (std::abs(signal - gain * scene.frame.albedo * t) >= 1e-3 &&
+                 std::abs(signal - gain * 0.1) >= 1e-3) {
+        ++other;  // neither the frame's inner face through the glass nor the room beside it
+      }
+    }
+  }
+  EXPECT_EQ(other, 0);
+  EXPECT_GT(glass, 1000);
+  EXPECT_GT(frame, 200);
+}
+
+}  // namespace
+}  // namespace footscan

@@ -1,5 +1,6 @@
 #include "sim/render_trace.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -24,10 +25,39 @@ SceneTracer::SceneTracer(const Scene& scene, const EmbreeScene& embree, const Gl
     plate_down_ = {-normal.x(), -normal.y(), -normal.z(), plate_->thickness_m - plate_->offset_m,
                    plate_->thickness_m};
   }
+  if (plate_ != nullptr) {
+    const double bottom = plate_->offset_m - plate_->thickness_m;
+    for (const SceneMesh& mesh : scene.meshes) {
+      for (Eigen::Index v = 0; v < mesh.vertices.rows() && !geometry_below_glass_; ++v) {
+        geometry_below_glass_ = plate_->normal.dot(mesh.vertices.row(v).transpose()) < bottom;
+      }
+    }
+    for (const SceneSphere& sphere : scene.spheres) {
+      geometry_below_glass_ = geometry_below_glass_ ||
+                              plate_->normal.dot(sphere.center) - sphere.radius_m < bottom;
+    }
+    reach_below_m_ = plate_->thickness_m +
+                     (scene.frame.enabled
+                          ? std::max(0.0, scene.frame.bar_depth_m - plate_->thickness_m)
+                          : 0.0);
+  }
   lights_.reserve(scene.projectors.size());
   for (const Projector& projector : scene.projectors) {
     lights_.emplace_back(projector, plate_, scene.glass_transmittance);
   }
+}
+
+bool SceneTracer::EscapesBelow(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                               double t_glass) const {
+  const double c = plate_->normal.dot(direction);
+  if (geometry_below_glass_ || !(c < 0.0)) return false;
+  // Sideways travel through the glass and down to the bars' bottom is at most
+  // reach * tan(angle in air) (refraction only steepens the ray in the glass).
+  const double tan_air = std::sqrt(std::max(0.0, 1.0 - c * c)) / -c;
+  const double margin = reach_below_m_ * tan_air + 1e-6;
+  const Eigen::Vector3d entry = origin + t_glass * direction;
+  return std::abs(entry.x()) < 0.5 * plate_->size_x_m - margin &&
+         std::abs(entry.y()) < 0.5 * plate_->size_y_m - margin;
 }
 
 bool SceneTracer::PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
@@ -85,6 +115,11 @@ PathHit SceneTracer::Continue(const Eigen::Vector3d& origin, const Eigen::Vector
     }
     const double t_glass = GlassEntry(o, d);
     if (!std::isfinite(t_glass) || pass >= 2) return path;  // escaped
+    if (EscapesBelow(o, d, t_glass)) {
+      path.transmittance *= scene_.glass_transmittance;
+      ++path.glass_passes;
+      return path;
+    }
     Eigen::Vector3d exit, d_out;
     if (!PassGlass(o, d, &exit, &d_out)) return path;  // leaves through the edge: dark
     path.transmittance *= scene_.glass_transmittance;

@@ -51,6 +51,14 @@ class SceneTracer {
   bool PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                  Eigen::Vector3d* exit, Eigen::Vector3d* direction_out) const;
 
+  // Whether a ray going down into the plate at distance t_glass can only escape to the dark
+  // below: no scene geometry lies below the glass bottom, and the ray cannot reach the frame's
+  // bars (it enters the glass farther from the outline than it can travel sideways before
+  // passing the bars' bottom). Such rays need no refraction (their radiance is the background
+  // seen through the glass).
+  bool EscapesBelow(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                    double t_glass) const;
+
   // Continuation rays start this far back inside the glass, so a surface lying on the glass
   // top (a board, the sole in contact) is hit at t = kRestartOffset instead of being skipped.
   static constexpr double kRestartOffset = 1e-6;
@@ -66,6 +74,8 @@ class SceneTracer {
   const EmbreeScene& embree_;
   const GlassPlate* plate_;
   std::vector<ProjectorLighting> lights_;
+  bool geometry_below_glass_ = false;  // a mesh vertex or sphere below the glass bottom
+  double reach_below_m_ = 0.0;         // depth below the glass bottom that rays can hit
   std::array<double, kPlateNumParams> plate_up_{};    // the plate as given (normal up)
   std::array<double, kPlateNumParams> plate_down_{};  // the same slab seen from above
 };
