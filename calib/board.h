@@ -2,7 +2,7 @@
 // double-sided (a slab of known thickness with a pattern on each face, for the board lying on
 // the glass that the cameras above and below both see, REFRACTION.md). One definition serves
 // the simulator (which renders the board's texture) and calibration (which detects it and needs
-// the 3D position of every corner). Stored as a versioned JSON file (docs/formats-board.md).
+// the 3D position of every corner). Stored as a versioned JSON file (docs/formats.md).
 //
 // Board frame: OpenCV 4.6's. The origin is the outer top-left corner of the pattern as printed,
 // x to the right along the squares_x squares, y down along the squares_y squares, z = x × y
@@ -125,7 +125,7 @@ struct BoardTexture {
 BoardTexture RenderBoardTexture(const BoardDefinition& board, BoardFace face,
                                 int pixels_per_square = 120);
 
-// File IO: {"format": "footscan-board", "version": 1, "boards": [...]} (docs/formats-board.md).
+// File IO: {"format": "footscan-board", "version": 1, "boards": [...]} (docs/formats.md).
 // Load validates every board and throws ParseError naming the file and field.
 std::vector<BoardDefinition> LoadBoardFile(const std::filesystem::path& path);
 void SaveBoardFile(const std::filesystem::path& path, const std::vector<BoardDefinition>& boards);

@@ -101,7 +101,7 @@ TEST(CalibrateLabRigTest, CaliperThicknessMeetsTargets) {
   EXPECT_NEAR(result.bundle.summary.final_rms_px, scene.measured_noise_rms_px, 0.1 * scene.measured_noise_rms_px);
   // Issue 7's targets for centres and focal lengths; rotations and the normal are held to
   // 0.1 and 0.05 degrees here (measured 0.08 / 0.03 with 50 poses, 0.055 / 0.026 with 100: the
-  // principal point of the cameras above limits them; docs/perf-calib.md).
+  // principal point of the cameras above limits them; docs/performance.md).
   EXPECT_LT(error.max_center_error_mm, 0.2) << RigCalibrationErrorText(error);
   EXPECT_LT(error.max_rotation_error_deg, 0.1) << RigCalibrationErrorText(error);
   EXPECT_LT(error.max_focal_error_percent, 0.05) << RigCalibrationErrorText(error);

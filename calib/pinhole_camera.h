@@ -9,7 +9,7 @@
 //
 // Two layers: templated free functions on raw parameter arrays, usable inside Ceres autodiff
 // functors, and the PinholeCamera class for double use (project, unproject, Jacobians).
-// Parameter layouts (documented in docs/formats-rig.md):
+// Parameter layouts (documented in docs/formats.md):
 //   intrinsics[kPinholeNumParams] = {fx, fy, cx, cy, k1, k2, p1, p2, k3}  (px, px, px, px, -)
 //   cam_from_world_q[4] = {x, y, z, w}  (Eigen's coefficient order; Ceres:
 //                                          ceres::EigenQuaternionManifold)

@@ -5,7 +5,7 @@
 // A camera's role says which side of the plate it is on: cameras `above` are plain pinhole
 // cameras in air; cameras `below` look through the plate, so their projection is refractive
 // (calib/refractive_camera.h) and the rig must have a plate. Serialised as a versioned JSON file
-// (calib/rig_io.h, docs/formats-rig.md).
+// (calib/rig_io.h, docs/formats.md).
 #pragma once
 
 #include "calib/pinhole_camera.h"

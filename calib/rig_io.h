@@ -1,4 +1,4 @@
-// The rig file: a versioned JSON description of a Rig (docs/formats-rig.md).
+// The rig file: a versioned JSON description of a Rig (docs/formats.md).
 //
 //   {"format": "footscan-rig", "version": 1, "name": "lab",
 //    "trigger": {"name": "trigger", "frame_rate_hz": 60},

@@ -1,4 +1,4 @@
-// Capture throughput on this machine's disk (docs/perf-capture.md):
+// Capture throughput on this machine's disk (docs/performance.md):
 //   BM_RawDirectWrite        sequential O_DIRECT writes of 8 MiB blocks (dd oflag=direct):
 //                            the disk's raw rate, measured in the same run.
 //   BM_SessionWriterFlatOut  12 camera streams of 1280x1024 8-bit records written as fast as

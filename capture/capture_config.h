@@ -1,5 +1,5 @@
 // The capture configuration: which cameras (URIs, roles, settings), the trigger, the frame
-// rate, when to stop and where to write. A versioned JSON file (docs/formats-session.md,
+// rate, when to stop and where to write. A versioned JSON file (docs/formats.md,
 // "Capture configuration"), validated with errors that name the file and the field:
 //   capture.json: /cameras/1/exposure_s: expected a number > 0, got -1
 #pragma once

@@ -16,7 +16,7 @@ static_assert(std::endian::native == std::endian::little,
 
 namespace {
 
-// Header field offsets (docs/formats-session.md, "Frame record").
+// Header field offsets (docs/formats.md, "Frame record").
 enum RecordOffset : size_t {
   kOffMagic = 0, kOffVersion = 4, kOffHeaderSize = 6, kOffCamera = 8, kOffStatus = 12,
   kOffSequence = 16, kOffPulse = 24, kOffDeviceTime = 32, kOffClock = 40, kOffPixelFormat = 44,

@@ -1,4 +1,4 @@
-// The on-disk frame record of a session segment (docs/formats-session.md, "Frame record").
+// The on-disk frame record of a session segment (docs/formats.md, "Frame record").
 //
 // A segment file is a 4096-byte segment header followed by records, each starting on a
 // 4096-byte boundary (so segments can be written with O_DIRECT):

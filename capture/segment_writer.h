@@ -1,5 +1,5 @@
 // Append-only writer of one camera's frame records into segment files
-// (segments/cam<id>-<n>.fsseg, docs/formats-session.md). Space is reserved ahead with
+// (segments/cam<id>-<n>.fsseg, docs/formats.md). Space is reserved ahead with
 // fallocate, records are written with O_DIRECT from 4096-aligned buffers when the file system
 // allows it (one copy per frame: the caller fills a RecordBuffer's payload, the writer adds
 // the header in front), and the file is fdatasync'ed every sync_interval_s.

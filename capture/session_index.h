@@ -1,4 +1,4 @@
-// index.fsidx: the binary index of a finalized session (docs/formats-session.md, "Index").
+// index.fsidx: the binary index of a finalized session (docs/formats.md, "Index").
 // It lists every frame of every camera (a copy of its record header plus its segment and
 // offset) and the framesets, so a reader opens a session without scanning the segments.
 // The file ends with a CRC-32C of everything before it; a bad index is reported and the

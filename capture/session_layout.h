@@ -1,4 +1,4 @@
-// The JSON files of a session folder (docs/formats-session.md):
+// The JSON files of a session folder (docs/formats.md):
 //   session.json   written atomically when recording starts: cameras, grouping, start time.
 //   manifest.json  written atomically last, when a recording is finalized or recovered; its
 //                  presence marks the session as complete. Everything else is in segments/

@@ -1,5 +1,5 @@
 // SessionWriter: creates a session folder and writes it until it is finalized
-// (docs/formats-session.md). Create() writes session.json (and the capture configuration and
+// (docs/formats.md). Create() writes session.json (and the capture configuration and
 // rig beside it) and opens one SegmentWriter per camera; the caller writes frames through
 // stream(slot) from one thread per camera; Finalize() closes the streams, assembles the
 // framesets, writes index.fsidx and, last, manifest.json atomically.

@@ -1,4 +1,4 @@
-// The simulator's ground truth beside a session (docs/formats-truth.md), version 1:
+// The simulator's ground truth beside a session (docs/formats.md), version 1:
 //   TRUTH/truth.json          {"format": "footscan-sim-truth", "version": 1, "rig": "rig.json",
 //                              "subject": {...}, "framesets": [{"frameset", "time_s",
 //                              "file": "framesets/000000.json"}, ...]}
