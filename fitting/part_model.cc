@@ -134,7 +134,7 @@ void FitShapeSpace(const Eigen::MatrixXd& part_shapedirs, const Eigen::MatrixXd&
   Eigen::BDCSVD<Eigen::MatrixXd> svd(part_shapedirs * root, Eigen::ComputeThinU);
   const Eigen::VectorXd& sigma = svd.singularValues();
   int rank = 0;
-  while (rank < sigma.size() && sigma[rank] > 1e-12 * std::max(sigma[0], 1e-300)) ++rank;
+  while (rank < sigma.size() && sigma[rank] > 1e-7 * std::max(sigma[0], 1e-300)) ++rank;
   const int keep = std::min(num_keep, rank);
   out.model.shapedirs = svd.matrixU().leftCols(keep) * sigma.head(keep).asDiagonal();
   out.summary.shape_rank = rank;

@@ -256,6 +256,16 @@ TEST(PartModel, RandomModelJointSetMatchesDefinition) {
   for (int k = 0; k < pm.num_joints(); ++k) EXPECT_LT(pm.parents[k], k);
 }
 
+// Fewer samples than shape coefficients: the sampled space has rank N, not B.
+TEST(PartModel, ShapeRankIsLimitedBySamples) {
+  const SuprModel full = MakeChainModel();
+  PartSeparationOptions options;
+  options.num_shape_samples = 4;
+  const PartSeparation sep = SeparatePartWithSummary(full, PartVertices(full), options);
+  EXPECT_EQ(sep.summary.shape_rank, 4);
+  EXPECT_EQ(sep.model.num_shape_coeffs(), 4);
+}
+
 TEST(PartModel, RejectsBadInput) {
   const SuprModel full = MakeChainModel();
   EXPECT_THROW(SeparatePart(full, {}, {}), InvalidArgument);
