@@ -7,13 +7,16 @@
 // The rig file is written atomically only after the calibration succeeded.
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "calib/calib_eval.h"
+#include "calib/calib_export.h"
 #include "calib/calib_report.h"
+#include "calib/calib_report_folder.h"
 #include "calib/calibrate_images.h"
 #include "calib/rig_io.h"
 #include "core/progress.h"
@@ -28,7 +31,25 @@ struct CalibrateArguments {
   std::string board_id;
   std::string output;
   std::string name = "calibrated";
+  std::string report;  // report folder; empty: <output stem>_report beside the output
 };
+
+std::filesystem::path ReportFolder(const CalibrateArguments& args) {
+  if (!args.report.empty()) return args.report;
+  const std::filesystem::path output(args.output);
+  return output.parent_path() / (output.stem().string() + "_report");
+}
+
+// Writes the report folder (pictures, report.md, OpenCV YAML and COLMAP exports), then the
+// rig file last: a failure anywhere leaves no rig file behind, and every file is atomic.
+std::filesystem::path WriteOutputs(const CalibrateArguments& args, const CalibrationResult& result) {
+  const std::filesystem::path report = ReportFolder(args);
+  WriteCalibrationReport(result, report);
+  ExportOpenCvYaml(result.rig, report / "opencv");
+  ExportColmapText(result.rig, report / "colmap");
+  WriteRigFile(args.output, result.rig);
+  return report;
+}
 
 void RunCalibrateImages(const CalibrateArguments& args, const GlobalOptions& global) {
   const std::vector<BoardDefinition> boards = LoadBoardFile(args.board_file);
@@ -50,16 +71,18 @@ void RunCalibrateImages(const CalibrateArguments& args, const GlobalOptions& glo
     return CalibrateRig(detections.data, options, &progress);
   }();
   result.rig.name = args.name;
-  WriteRigFile(args.output, result.rig);
+  const std::filesystem::path report = WriteOutputs(args, result);
   if (global.json) {
     nlohmann::json json = CalibrationSummaryJson(result);
     json["output"] = args.output;
+    json["report"] = report.string();
     json["num_images"] = detections.num_images;
     json["rejected"] = detections.rejected;
     std::cout << json.dump(2) << "\n";
   } else {
     std::cout << CalibrationSummaryText(result);
-    std::cout << "images: " << detections.num_images << ", wrote " << args.output << "\n";
+    std::cout << "images: " << detections.num_images << ", wrote " << args.output
+              << ", report in " << report.string() << "\n";
   }
 }
 
@@ -75,6 +98,9 @@ void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
   calibrate->add_option("--board-id", args->board_id, "Board id in the file (default: first)");
   calibrate->add_option("-o,--output", args->output, "Rig file to write (JSON)")->required();
   calibrate->add_option("--name", args->name, "Rig name");
+  calibrate->add_option("--report", args->report,
+                        "Report folder (pictures, report.md, OpenCV/COLMAP exports); "
+                        "default: <output stem>_report beside the output");
   calibrate->callback([args, &global] { RunCalibrateImages(*args, global); });
 }
 

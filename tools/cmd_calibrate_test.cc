@@ -1,0 +1,104 @@
+// `footscan calibrate --images ...` end to end in-process on OpenCV's stereo chessboard images:
+// the rig, the report folder and the exports are written; with a board that is in no image
+// the command fails and writes nothing (no rig file, no temporary).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "calib/board.h"
+#include "calib/rig_io.h"
+#include "tools/command_registry.h"
+
+namespace footscan {
+namespace {
+
+const std::string kDataDir = std::string(FOOTSCAN_SOURCE_DIR) + "/tests/data/opencv-chessboard-stereo";
+
+std::filesystem::path TempFolder(const std::string& name) {
+  const std::filesystem::path folder =
+      std::filesystem::path(FOOTSCAN_BINARY_DIR) / "tmp" / "cmd_calibrate_test" / name;
+  std::filesystem::remove_all(folder);
+  std::filesystem::create_directories(folder);
+  return folder;
+}
+
+std::filesystem::path WriteBoard(const std::filesystem::path& folder, int squares_x, int squares_y) {
+  BoardDefinition board;
+  board.id = "chessboard";
+  board.type = BoardType::kChessboard;
+  board.squares_x = squares_x;
+  board.squares_y = squares_y;
+  board.square_size_m = 0.025;
+  board.marker_size_m = 0.0125;
+  const std::filesystem::path path = folder / "board.json";
+  SaveBoardFile(path, {board});
+  return path;
+}
+
+int RunCommand(std::vector<std::string> args, std::string* out = nullptr) {
+  args.insert(args.begin(), "footscan");
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  std::ostringstream out_stream, err_stream;
+  // Commands print their summary on std::cout; capture it.
+  std::ostringstream captured;
+  std::streambuf* old = std::cout.rdbuf(captured.rdbuf());
+  const int code = RunFootscan(static_cast<int>(argv.size()), argv.data(), out_stream, err_stream);
+  std::cout.rdbuf(old);
+  if (out != nullptr) *out = captured.str() + out_stream.str();
+  if (code != 0) std::cerr << err_stream.str();
+  return code;
+}
+
+TEST(CmdCalibrateTest, ImagesWriteRigReportAndExports) {
+  const std::filesystem::path folder = TempFolder("ok");
+  const std::filesystem::path board = WriteBoard(folder, 10, 7);
+  std::string out;
+  ASSERT_EQ(RunCommand({"--json", "calibrate", "--images", kDataDir + "/left*.jpg", kDataDir + "/right*.jpg",
+                 "--board", board.string(), "-o", (folder / "rig.json").string()},
+                &out),
+            0);
+  const nlohmann::json json = nlohmann::json::parse(out);
+  EXPECT_LT(json.at("rms_px").get<double>(), 0.3);
+  ASSERT_EQ(json.at("cameras").size(), 2u);
+  const std::filesystem::path report = folder / "rig_report";
+  EXPECT_EQ(json.at("report").get<std::string>(), report.string());
+  const Rig rig = ReadRigFile(folder / "rig.json");
+  ASSERT_EQ(rig.cameras.size(), 2u);
+  for (const RigCamera& camera : rig.cameras) {
+    EXPECT_TRUE(std::filesystem::exists(report / (camera.name + "_residuals.png")));
+    EXPECT_TRUE(std::filesystem::exists(report / (camera.name + "_coverage.png")));
+    EXPECT_TRUE(std::filesystem::exists(report / "opencv" / (camera.name + ".yaml")));
+  }
+  EXPECT_TRUE(std::filesystem::exists(report / "residual_histogram.png"));
+  EXPECT_TRUE(std::filesystem::exists(report / "report.md"));
+  for (const char* name : {"cameras.txt", "images.txt", "points3D.txt"}) {
+    EXPECT_TRUE(std::filesystem::exists(report / "colmap" / name)) << name;
+  }
+}
+
+TEST(CmdCalibrateTest, NoBoardInAnyImageLeavesNoRigFile) {
+  const std::filesystem::path folder = TempFolder("no_board");
+  const std::filesystem::path board = WriteBoard(folder, 8, 5);  // not the board in the images
+  const std::filesystem::path rig = folder / "rig.json";
+  EXPECT_EQ(RunCommand({"calibrate", "--images", kDataDir + "/left0*.jpg", "--board", board.string(),
+                 "-o", rig.string(), "--report", (folder / "report").string()}),
+            1);
+  EXPECT_FALSE(std::filesystem::exists(rig));
+  EXPECT_FALSE(std::filesystem::exists(folder / "report"));
+  // Only the board file: no temporaries of atomic writes either.
+  int entries = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    ++entries;
+    EXPECT_EQ(entry.path().filename(), "board.json");
+  }
+  EXPECT_EQ(entries, 1);
+}
+
+}  // namespace
+}  // namespace footscan
