@@ -160,6 +160,7 @@ TEST_P(PartPoses, ReproduceTheFullModel) {
   const PartSeparation sep = SeparatePartWithSummary(full, part, options);
   const std::vector<int>& kept = sep.summary.full_joint_ids;
   std::mt19937 rng(3);
+  double worst_mm = 0.0;
   for (int trial = 0; trial < 5; ++trial) {
     SuprParams full_params = SuprParams::Zero(full);
     SuprParams part_params = SuprParams::Zero(sep.model);
@@ -184,8 +185,12 @@ TEST_P(PartPoses, ReproduceTheFullModel) {
       vertex_error = std::max(vertex_error, (p.vertices.row(i) - f.vertices.row(part[i])).norm());
     }
     EXPECT_LE(vertex_error, angle_sum * joint_error + 1e-12) << "trial " << trial;
+    worst_mm = std::max(worst_mm, 1e3 * vertex_error);
     EXPECT_LT(1e3 * vertex_error, GetParam() >= 6 ? 0.001 : 2.0) << "trial " << trial;
   }
+  RecordProperty("max_vertex_error_mm", std::to_string(worst_mm));
+  RecordProperty("mean_shape_joint_error_mm",
+                 std::to_string(sep.summary.regressor_mean_shape_max_mm));
 }
 
 // K >= 6 neighbours span the chain's 6-dimensional shape space: the refit is exact; K = 2
@@ -251,8 +256,27 @@ TEST(PartModel, RandomModelJointSetMatchesDefinition) {
   for (int v = 0; v < ro.num_vertices; v += ro.num_joints) part.push_back(v);  // home joint 0
   const std::vector<int> joints = PartJointSet(full, part);
   ASSERT_LT(joints.size(), 20u);  // some joints must be absent for the test to mean anything
+  for (int j = 0; j < full.num_joints(); ++j) {
+    bool acts = false;
+    for (int v : part) {
+      acts = acts || full.weights(v, j) != 0.0 ||
+             full.posedirs.block(3 * v, 4 * j, 3, 4).cwiseAbs().maxCoeff() != 0.0;
+    }
+    EXPECT_EQ(acts, std::find(joints.begin(), joints.end(), j) != joints.end()) << "joint " << j;
+  }
+  // Give an absent joint one tiny pose-corrective activation on one part vertex: eq. 5
+  // must now keep it although its weight there is zero.
+  int absent = 0;
+  while (std::find(joints.begin(), joints.end(), absent) != joints.end()) ++absent;
+  full.posedirs(3 * part[5] + 2, 4 * absent + 3) = 1e-9;
+  const std::vector<int> with_activation = PartJointSet(full, part);
+  EXPECT_EQ(with_activation.size(), joints.size() + 1);
+  EXPECT_NE(std::find(with_activation.begin(), with_activation.end(), absent),
+            with_activation.end());
+  // A threshold above that activation drops it again.
+  EXPECT_EQ(PartJointSet(full, part, 1e-8).size(), joints.size());
   const SuprModel pm = SeparatePart(full, part, {});
-  EXPECT_EQ(pm.num_joints(), static_cast<int>(joints.size()));
+  EXPECT_EQ(pm.num_joints(), static_cast<int>(with_activation.size()));
   for (int k = 0; k < pm.num_joints(); ++k) EXPECT_LT(pm.parents[k], k);
 }
 
