@@ -1,21 +1,21 @@
 #include "fitting/part_model.h"
 
-#include <fmt/format.h>
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/options.h"
+#include "fitting/supr_io.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <Eigen/SparseCore>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <numeric>
 #include <random>
-
-#include "core/error.h"
-#include "core/logging.h"
-#include "core/options.h"
-#include "fitting/supr_io.h"
 
 namespace footscan {
 
@@ -35,8 +35,8 @@ void CheckPartVertices(const SuprModel& full, const std::vector<int>& part_verti
   std::vector<char> seen(full.num_vertices(), 0);
   for (int v : part_vertices) {
     if (v < 0 || v >= full.num_vertices()) {
-      throw InvalidArgument(fmt::format("SeparatePart: part vertex {} out of range [0, {})", v,
-                                        full.num_vertices()));
+      throw InvalidArgument(
+          fmt::format("SeparatePart: part vertex {} out of range [0, {})", v, full.num_vertices()));
     }
     if (seen[v]) throw InvalidArgument(fmt::format("SeparatePart: part vertex {} repeated", v));
     seen[v] = 1;
@@ -62,7 +62,8 @@ Eigen::MatrixXd SampleBetas(int num_samples, int num_coeffs, uint32_t seed) {
 // Rows 3 v + axis of `full_rows` for the part vertices.
 Eigen::MatrixXd PartRows(const Eigen::MatrixXd& full_rows, const std::vector<int>& part) {
   Eigen::MatrixXd rows(3 * part.size(), full_rows.cols());
-  for (size_t i = 0; i < part.size(); ++i) rows.middleRows(3 * i, 3) = full_rows.middleRows(3 * part[i], 3);
+  for (size_t i = 0; i < part.size(); ++i)
+    rows.middleRows(3 * i, 3) = full_rows.middleRows(3 * part[i], 3);
   return rows;
 }
 
@@ -90,7 +91,8 @@ void CopyStructure(const SuprModel& full, const std::vector<int>& part,
     model.v_template.row(i) = full.v_template.row(part[i]);
     for (int k = 0; k < nj; ++k) {
       model.weights(i, k) = full.weights(part[i], joints[k]);
-      model.posedirs.block(3 * i, 4 * k, 3, 4) = full.posedirs.block(3 * part[i], 4 * joints[k], 3, 4);
+      model.posedirs.block(3 * i, 4 * k, 3, 4) =
+          full.posedirs.block(3 * part[i], 4 * joints[k], 3, 4);
     }
     // Eq. 5 keeps every joint with a non-zero weight, so the sum is 1 up to round-off
     // (or up to the dropped sub-threshold weights when nonzero_threshold > 0).
@@ -176,11 +178,20 @@ void FitRegressor(const SuprModel& full, const std::vector<int>& part,
                   const PartSeparationOptions& options, PartSeparation& out) {
   const int nv = static_cast<int>(part.size()), nj = static_cast<int>(joints.size());
   const int fv = full.num_vertices();
-  // Full rest joints as affine functions of beta: J(beta) = J0 + (R S) beta.
-  const Eigen::MatrixXd reg = full.j_regressor.leftCols(3 * fv);
-  const Eigen::Map<const Eigen::VectorXd> t_flat(full.v_template.data(), 3 * fv);
-  const Eigen::VectorXd j0 = reg * t_flat + full.j_regressor.col(3 * fv);
-  const Eigen::MatrixXd j_shape = reg * full.shapedirs;
+  // Kept joints' full rest positions as affine functions of beta: J(beta) = J0 + (R S) beta
+  // (rows 3k + a of the kept joints only).
+  Eigen::MatrixXd reg(3 * nj, 3 * fv);
+  Eigen::VectorXd bias(3 * nj);
+  for (int k = 0; k < nj; ++k) {
+    reg.middleRows(3 * k, 3) = full.j_regressor.block(3 * joints[k], 0, 3, 3 * fv);
+    bias.segment<3>(3 * k) = full.j_regressor.block(3 * joints[k], 3 * fv, 3, 1);
+  }
+  Eigen::VectorXd t_flat(3 * fv);
+  for (int v = 0; v < fv; ++v) t_flat.segment<3>(3 * v) = full.v_template.row(v).transpose();
+  // Regressors are sparse (a few vertices per joint): multiply with the sparse view.
+  const Eigen::SparseMatrix<double> reg_sparse = reg.sparseView(1.0, 0.0);
+  const Eigen::VectorXd j0 = reg_sparse * t_flat + bias;
+  const Eigen::MatrixXd j_shape = reg_sparse * full.shapedirs;
   // Samples plus the mean shape: targets N x 3Jp, part coordinates N x 3Vp.
   Eigen::MatrixXd all_betas(betas.rows() + 1, betas.cols());
   all_betas << Eigen::RowVectorXd::Zero(betas.cols()), betas;
@@ -191,8 +202,8 @@ void FitRegressor(const SuprModel& full, const std::vector<int>& part,
   Eigen::MatrixXd targets(all_betas.rows(), 3 * nj);
   for (int k = 0; k < nj; ++k) {
     for (int a = 0; a < 3; ++a) {
-      const int r = 3 * joints[k] + a;
-      targets.col(3 * k + a) = (all_betas * j_shape.row(r).transpose()).array() + j0[r];
+      const int r = 3 * k + a;
+      targets.col(r) = (all_betas * j_shape.row(r).transpose()).array() + j0[r];
     }
   }
   Eigen::MatrixXd& regressor = out.model.j_regressor;
@@ -200,21 +211,21 @@ void FitRegressor(const SuprModel& full, const std::vector<int>& part,
   const int num_neighbours = std::min(options.regressor_neighbours, nv);
   std::vector<int> order(nv);
   for (int k = 0; k < nj; ++k) {
-    const Eigen::Vector3d rest = j0.segment<3>(3 * joints[k]);
+    const Eigen::Vector3d rest = j0.segment<3>(3 * k);
     std::iota(order.begin(), order.end(), 0);
-    std::partial_sort(order.begin(), order.begin() + num_neighbours, order.end(), [&](int a, int b) {
-      return (out.model.v_template.row(a).transpose() - rest).squaredNorm() <
-             (out.model.v_template.row(b).transpose() - rest).squaredNorm();
-    });
+    std::partial_sort(order.begin(), order.begin() + num_neighbours, order.end(),
+                      [&](int a, int b) {
+                        return (out.model.v_template.row(a).transpose() - rest).squaredNorm() <
+                               (out.model.v_template.row(b).transpose() - rest).squaredNorm();
+                      });
     const std::vector<int> neighbours(order.begin(), order.begin() + num_neighbours);
     for (int a = 0; a < 3; ++a) {
       FitJointRow(targets, coords, neighbours, 3 * k + a, a, options.regressor_ridge, regressor);
     }
   }
   // Refit error per sample and joint (Euclidean, mm).
-  const Eigen::MatrixXd fitted =
-      (coords * regressor.leftCols(3 * nv).transpose()).rowwise() +
-      regressor.col(3 * nv).transpose();
+  const Eigen::MatrixXd fitted = (coords * regressor.leftCols(3 * nv).transpose()).rowwise() +
+                                 regressor.col(3 * nv).transpose();
   const Eigen::MatrixXd diff = fitted - targets;
   double sum_sq = 0.0, max_sq = 0.0, mean_max_sq = 0.0;
   for (int n = 0; n < diff.rows(); ++n) {
@@ -247,8 +258,7 @@ std::vector<int> PartJointSet(const SuprModel& full, const std::vector<int>& par
   return joints;
 }
 
-PartSeparation SeparatePartWithSummary(const SuprModel& full,
-                                       const std::vector<int>& part_vertices,
+PartSeparation SeparatePartWithSummary(const SuprModel& full, const std::vector<int>& part_vertices,
                                        const PartSeparationOptions& options) {
   options.Check();
   ValidateSuprModel(full, "SeparatePart: full model");
@@ -260,8 +270,8 @@ PartSeparation SeparatePartWithSummary(const SuprModel& full,
     bool by_weight = false, by_activation = false;
     for (int v : part_vertices) {
       by_weight = by_weight || std::abs(full.weights(v, j)) > thr;
-      by_activation = by_activation ||
-                      full.posedirs.block(3 * v, 4 * j, 3, 4).cwiseAbs().maxCoeff() > thr;
+      by_activation =
+          by_activation || full.posedirs.block(3 * v, 4 * j, 3, 4).cwiseAbs().maxCoeff() > thr;
     }
     if (by_weight) out.summary.joints_by_weight.push_back(j);
     if (by_activation) out.summary.joints_by_activation.push_back(j);
@@ -281,9 +291,8 @@ PartSeparation SeparatePartWithSummary(const SuprModel& full,
                     "separated part '{}': {} vertices, {} faces, {} of {} joints, regressor "
                     "refit rms {:.4f} mm max {:.4f} mm, {} shape coefficients ({:.4f} of variance)",
                     options.name, part_vertices.size(), out.model.num_faces(), joints.size(),
-                    full.num_joints(), out.summary.regressor_rms_mm,
-                    out.summary.regressor_max_mm, out.model.num_shape_coeffs(),
-                    out.summary.shape_variance_kept);
+                    full.num_joints(), out.summary.regressor_rms_mm, out.summary.regressor_max_mm,
+                    out.model.num_shape_coeffs(), out.summary.shape_variance_kept);
   return out;
 }
 

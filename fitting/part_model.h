@@ -20,11 +20,11 @@
 //  - a local shape space: PCA of the part vertices over sampled shapes, unit variance.
 #pragma once
 
+#include "fitting/supr_model.h"
+
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include "fitting/supr_model.h"
 
 namespace footscan {
 
@@ -32,8 +32,8 @@ struct PartSeparationOptions {
   std::string name = "part";  // name of the part model (e.g. "supr-foot-right")
   // |weight| or |posedirs| above this counts as non-zero in eq. 5 (>= 0; 0 = exactly eq. 5).
   double nonzero_threshold = 0.0;
-  int num_shape_samples = 200;   // beta ~ N(0, I) draws of the full model (>= 1)
-  int num_shape_coeffs = 10;     // B_part kept PCA components (>= 0; capped at the rank)
+  int num_shape_samples = 200;    // beta ~ N(0, I) draws of the full model (>= 1)
+  int num_shape_coeffs = 10;      // B_part kept PCA components (>= 0; capped at the rank)
   int regressor_neighbours = 16;  // K nearest part vertices per joint (>= 1)
   // Ridge weight relative to the mean squared vertex deviation (>= 0): pulls the regressor
   // towards the plain average of the K vertices where the samples do not determine it.
@@ -47,7 +47,7 @@ struct PartSeparationOptions {
 struct PartSeparationSummary {
   int num_part_vertices = 0;
   int num_part_faces = 0;
-  std::vector<int> full_joint_ids;  // kept joints, full-model indices, part order
+  std::vector<int> full_joint_ids;        // kept joints, full-model indices, part order
   std::vector<int> joints_by_weight;      // full ids with a non-zero weight on the part
   std::vector<int> joints_by_activation;  // full ids with a non-zero posedirs entry
   // Largest |1 - sum of the kept joints' weights| before renormalisation (round-off only
@@ -57,8 +57,8 @@ struct PartSeparationSummary {
   double regressor_rms_mm = 0.0;
   double regressor_max_mm = 0.0;
   double regressor_mean_shape_max_mm = 0.0;  // at beta = 0
-  int shape_rank = 0;                // rank of the part's sampled shape space
-  double shape_variance_kept = 0.0;  // fraction of the sampled variance the B_part keep
+  int shape_rank = 0;                        // rank of the part's sampled shape space
+  double shape_variance_kept = 0.0;          // fraction of the sampled variance the B_part keep
 };
 
 struct PartSeparation {
@@ -69,8 +69,7 @@ struct PartSeparation {
 // Separates the part given by its full-model vertex ids (distinct, in range; the part's
 // vertex i is full vertex part_vertices[i]). Throws InvalidArgument for bad ids or options,
 // NumericalError when a regressor system cannot be solved.
-PartSeparation SeparatePartWithSummary(const SuprModel& full,
-                                       const std::vector<int>& part_vertices,
+PartSeparation SeparatePartWithSummary(const SuprModel& full, const std::vector<int>& part_vertices,
                                        const PartSeparationOptions& options);
 
 // The model only.

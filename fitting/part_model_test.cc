@@ -1,27 +1,26 @@
 #include "fitting/part_model.h"
 
-#include <gtest/gtest.h>
+#include "core/error.h"
+#include "fitting/supr_forward.h"
+#include "fitting/supr_io.h"
+#include "fitting/supr_test_models.h"
 
 #include <Eigen/QR>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
 
-#include "core/error.h"
-#include "fitting/supr_forward.h"
-#include "fitting/supr_io.h"
-#include "fitting/supr_test_models.h"
-
 namespace footscan {
 namespace {
 
-constexpr int kJoints = 8;       // chain 0 (hip) .. 7 (toe), 0.1 m apart along -y
-constexpr int kLevels = 36;      // vertex rings along the leg
-constexpr int kRing = 8;         // vertices per ring
-constexpr double kBone = 0.1;    // metres
-constexpr double kPartY = -0.45;  // the part: vertices below this height
+constexpr int kJoints = 8;          // chain 0 (hip) .. 7 (toe), 0.1 m apart along -y
+constexpr int kLevels = 36;         // vertex rings along the leg
+constexpr int kRing = 8;            // vertices per ring
+constexpr double kBone = 0.1;       // metres
+constexpr double kPartY = -0.45;    // the part: vertices below this height
 constexpr int kActivationOnly = 1;  // joint with posedirs but no weight on the part
 
 // A leg-shaped chain model: joint j at y = -0.1 j; ring vertices between joints j and j+1
@@ -67,7 +66,8 @@ SuprModel MakeChainModel() {
   for (int j = 0; j < kJoints; ++j) {
     const int level = static_cast<int>(std::lround(j * (kLevels - 1.0) / (kJoints - 1)));
     for (int r = 0; r < kRing; ++r) {
-      for (int a = 0; a < 3; ++a) m.j_regressor(3 * j + a, 3 * (level * kRing + r) + a) = 1.0 / kRing;
+      for (int a = 0; a < 3; ++a)
+        m.j_regressor(3 * j + a, 3 * (level * kRing + r) + a) = 1.0 / kRing;
     }
   }
   m.faces.resize(2 * (kLevels - 1) * kRing, 3);
@@ -177,7 +177,8 @@ TEST_P(PartPoses, ReproduceTheFullModel) {
     const SuprOutput p = SuprForward(sep.model, part_params);
     double joint_error = 0.0;
     for (size_t k = 0; k < kept.size(); ++k) {
-      joint_error = std::max(joint_error, (p.rest_joints.row(k) - f.rest_joints.row(kept[k])).norm());
+      joint_error =
+          std::max(joint_error, (p.rest_joints.row(k) - f.rest_joints.row(kept[k])).norm());
     }
     EXPECT_LE(1e3 * joint_error, sep.summary.regressor_mean_shape_max_mm + 1e-9);
     double vertex_error = 0.0;
@@ -214,7 +215,8 @@ TEST(PartModel, RegressorRefitAndShapeSpace) {
   beta << 1.0, -2.0, 0.5, 0.3, -1.2, 2.0;
   const Eigen::VectorXd full_shape = full.shapedirs * beta;
   Eigen::VectorXd target(3 * part.size());
-  for (size_t i = 0; i < part.size(); ++i) target.segment<3>(3 * i) = full_shape.segment<3>(3 * part[i]);
+  for (size_t i = 0; i < part.size(); ++i)
+    target.segment<3>(3 * i) = full_shape.segment<3>(3 * part[i]);
   const Eigen::VectorXd coeffs = sep.model.shapedirs.colPivHouseholderQr().solve(target);
   EXPECT_LT((sep.model.shapedirs * coeffs - target).cwiseAbs().maxCoeff(), 1e-10);
   // Truncation keeps the leading components.
