@@ -1,4 +1,8 @@
 // `footscan calibrate` and `footscan eval calib`:
+//   footscan calibrate SESSION --board FILE [--rig PRIOR] -o rig.json
+//       calibrates the cameras of a recorded session (every frameset one board pose; camera
+//       ids and names from the session; roles, plate and nominal intrinsics from PRIOR or the
+//       session's rig.json). Writes the report folder (--report, default <output stem>_report).
 //   footscan calibrate --images SRC... --board FILE [--board-id ID] -o rig.json
 //       calibrates cameras from plain image folders (each SRC is one camera: a directory or a
 //       pattern like DIR/left*.jpg; images of one frame share the part matched by '*'); the
@@ -6,10 +10,12 @@
 //   footscan eval calib RIG --truth TRUTH     errors of RIG against a known rig.
 // The rig file is written atomically only after the calibration succeeded.
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,7 +24,10 @@
 #include "calib/calib_report.h"
 #include "calib/calib_report_folder.h"
 #include "calib/calibrate_images.h"
+#include "calib/calibrate_session.h"
 #include "calib/rig_io.h"
+#include "capture/session_reader.h"
+#include "core/error.h"
 #include "core/progress.h"
 #include "tools/command_registry.h"
 
@@ -26,6 +35,8 @@ namespace footscan {
 namespace {
 
 struct CalibrateArguments {
+  std::string session;  // recorded session folder, or empty with --images
+  std::string rig_prior;  // rig prior for a session (default: the session's rig.json)
   std::vector<std::string> images;
   std::string board_file;
   std::string board_id;
@@ -51,10 +62,13 @@ std::filesystem::path WriteOutputs(const CalibrateArguments& args, const Calibra
   return report;
 }
 
-void RunCalibrateImages(const CalibrateArguments& args, const GlobalOptions& global) {
+BoardDefinition LoadChosenBoard(const CalibrateArguments& args) {
   const std::vector<BoardDefinition> boards = LoadBoardFile(args.board_file);
-  const BoardDefinition board =
-      args.board_id.empty() ? boards.front() : LoadBoard(args.board_file, args.board_id);
+  return args.board_id.empty() ? boards.front() : LoadBoard(args.board_file, args.board_id);
+}
+
+void RunCalibrateImages(const CalibrateArguments& args, const GlobalOptions& global) {
+  const BoardDefinition board = LoadChosenBoard(args);
   size_t num_files = 0;
   for (const std::string& source : args.images) num_files += ListImageSource(source).size();
   const auto mode = global.quiet || global.json ? ProgressReporter::Mode::kNever
@@ -86,13 +100,63 @@ void RunCalibrateImages(const CalibrateArguments& args, const GlobalOptions& glo
   }
 }
 
+void RunCalibrateSession(const CalibrateArguments& args, const GlobalOptions& global) {
+  const BoardDefinition board = LoadChosenBoard(args);
+  const auto mode = global.quiet || global.json ? ProgressReporter::Mode::kNever
+                                                : ProgressReporter::Mode::kAuto;
+  std::optional<std::filesystem::path> prior;
+  if (!args.rig_prior.empty()) prior = args.rig_prior;
+  const size_t num_framesets = [&] {
+    Expected<SessionReader> reader = SessionReader::Open(args.session);
+    if (!reader) throw NotFound(fmt::format("{}: {}", args.session, reader.status().ToString()));
+    return reader->num_framesets();
+  }();
+  SessionDetections detections = [&] {
+    ProgressReporter progress("detect", num_framesets, mode);
+    return DetectInSession(args.session, board, prior, DetectOptions{}, &progress);
+  }();
+  CalibrateOptions options;
+  options.world = SessionWorldFrame(detections.data);
+  options.bundle.num_threads = global.threads;
+  CalibrationResult result = [&] {
+    ProgressReporter progress("calibrate", detections.data.cameras.size() + 1, mode);
+    return CalibrateRig(detections.data, options, &progress);
+  }();
+  result.rig.name = args.name;
+  if (detections.prior) result.rig.trigger = detections.prior->trigger;
+  const std::filesystem::path report = WriteOutputs(args, result);
+  if (global.json) {
+    nlohmann::json json = CalibrationSummaryJson(result);
+    json["session"] = args.session;
+    json["rig_prior"] = detections.prior_source;
+    json["output"] = args.output;
+    json["report"] = report.string();
+    json["num_images"] = detections.num_images;
+    json["num_dropped"] = detections.num_dropped;
+    json["rejected"] = detections.rejected;
+    std::cout << json.dump(2) << "\n";
+  } else {
+    std::cout << CalibrationSummaryText(result);
+    std::cout << "session " << args.session << ": " << detections.num_images << " frames ("
+              << detections.num_dropped << " dropped), wrote " << args.output << ", report in "
+              << report.string() << "\n";
+  }
+}
+
 void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
   auto args = std::make_shared<CalibrateArguments>();
   CLI::App* calibrate = app.add_subcommand(
       "calibrate", "Calibrate cameras from board images (intrinsics, extrinsics)");
-  calibrate->add_option("--images", args->images,
-                        "One image source per camera: a directory or DIR/prefix*.ext")
-      ->required();
+  CLI::Option* session = calibrate->add_option(
+      "session", args->session, "Recorded session folder (frames of every camera per frameset)");
+  CLI::Option* images = calibrate->add_option(
+      "--images", args->images, "One image source per camera: a directory or DIR/prefix*.ext");
+  session->excludes(images);
+  images->excludes(session);
+  calibrate->add_option("--rig", args->rig_prior,
+                        "Rig prior for a session (roles, plate, nominal intrinsics); "
+                        "default: the session's rig.json if it has one")
+      ->excludes(images);
   calibrate->add_option("--board", args->board_file, "Board file (docs/formats-board.md)")
       ->required();
   calibrate->add_option("--board-id", args->board_id, "Board id in the file (default: first)");
@@ -101,7 +165,16 @@ void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
   calibrate->add_option("--report", args->report,
                         "Report folder (pictures, report.md, OpenCV/COLMAP exports); "
                         "default: <output stem>_report beside the output");
-  calibrate->callback([args, &global] { RunCalibrateImages(*args, global); });
+  calibrate->callback([args, &global] {
+    if (args->session.empty() && args->images.empty()) {
+      throw InvalidArgument("footscan calibrate: give a SESSION folder or --images SRC...");
+    }
+    if (args->session.empty()) {
+      RunCalibrateImages(*args, global);
+    } else {
+      RunCalibrateSession(*args, global);
+    }
+  });
 }
 
 void SetupEval(CLI::App& app, const GlobalOptions& global) {

@@ -1,6 +1,7 @@
-// `footscan calibrate --images ...` end to end in-process on OpenCV's stereo chessboard images:
-// the rig, the report folder and the exports are written; with a board that is in no image
-// the command fails and writes nothing (no rig file, no temporary).
+// `footscan calibrate --images ...` end to end in-process on OpenCV's stereo chessboard images,
+// and `footscan calibrate SESSION` on a small rendered session: the rig, the report folder and
+// the exports are written; with a board that is in no image the command fails and writes
+// nothing (no rig file, no report, no temporary).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "calib/board.h"
+#include "calib/calibrate_session_test_util.h"
 #include "calib/rig_io.h"
 #include "tools/command_registry.h"
 
@@ -98,6 +100,61 @@ TEST(CmdCalibrateTest, NoBoardInAnyImageLeavesNoRigFile) {
     EXPECT_EQ(entry.path().filename(), "board.json");
   }
   EXPECT_EQ(entries, 1);
+}
+
+TEST(CmdCalibrateTest, SessionWritesRigWithTheSessionCamerasAndJsonSummary) {
+  const std::filesystem::path folder = TempFolder("session");
+  const BoardDefinition board = testing::SessionTestBoard();
+  SaveBoardFile(folder / "board.json", {board});
+  const Rig truth = testing::SessionTestRig();
+  testing::WriteBoardSession(folder / "session", truth, board, testing::SessionTestPoses(board, 12, 3));
+  std::string out;
+  ASSERT_EQ(RunCommand({"--json", "calibrate", (folder / "session").string(), "--board",
+                        (folder / "board.json").string(), "-o", (folder / "rig.json").string()},
+                       &out),
+            0);
+  const nlohmann::json json = nlohmann::json::parse(out);
+  EXPECT_EQ(json.at("num_images").get<int>(), 24);
+  EXPECT_EQ(json.at("rig_prior").get<std::string>(), "");
+  ASSERT_EQ(json.at("cameras").size(), 2u);
+  EXPECT_EQ(json.at("cameras")[0].at("name"), "left");
+  EXPECT_EQ(json.at("cameras")[1].at("id").get<int>(), 22);
+  EXPECT_GT(json.at("cameras")[1].at("num_observations").get<int>(), 200);
+  EXPECT_LT(json.at("cameras")[0].at("rms_px").get<double>(), 0.3);
+  EXPECT_TRUE(json.contains("plate"));
+  const Rig rig = ReadRigFile(folder / "rig.json");
+  ASSERT_EQ(rig.cameras.size(), 2u);
+  EXPECT_NEAR(rig.cameras[0].intrinsics.fx, 600.0, 3.0);
+  EXPECT_NEAR(rig.cameras[1].intrinsics.fx, 620.0, 3.1);
+  EXPECT_TRUE(std::filesystem::exists(folder / "rig_report" / "report.md"));
+  EXPECT_TRUE(std::filesystem::exists(folder / "rig_report" / "right_coverage.png"));
+}
+
+TEST(CmdCalibrateTest, SessionWithoutBoardLeavesNoRigFile) {
+  const std::filesystem::path folder = TempFolder("session_empty");
+  const BoardDefinition board = testing::SessionTestBoard();
+  SaveBoardFile(folder / "board.json", {board});
+  testing::WriteBoardSession(folder / "session", testing::SessionTestRig(), board,
+                             testing::SessionTestPoses(board, 3, 3), /*draw_board=*/false);
+  EXPECT_EQ(RunCommand({"calibrate", (folder / "session").string(), "--board",
+                        (folder / "board.json").string(), "-o", (folder / "rig.json").string()}),
+            1);
+  EXPECT_FALSE(std::filesystem::exists(folder / "rig.json"));
+  EXPECT_FALSE(std::filesystem::exists(folder / "rig_report"));
+  int entries = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    ++entries;
+    EXPECT_TRUE(entry.path().filename() == "board.json" || entry.path().filename() == "session")
+        << entry.path();
+  }
+  EXPECT_EQ(entries, 2);
+}
+
+TEST(CmdCalibrateTest, NeedsASessionOrImages) {
+  const std::filesystem::path folder = TempFolder("usage");
+  const std::filesystem::path board = WriteBoard(folder, 10, 7);
+  EXPECT_NE(RunCommand({"calibrate", "--board", board.string(), "-o", (folder / "rig.json").string()}), 0);
+  EXPECT_FALSE(std::filesystem::exists(folder / "rig.json"));
 }
 
 }  // namespace

@@ -1,0 +1,43 @@
+// Calibration data from a recorded session (capture/session_reader.h): every frameset is one
+// board pose, every camera slot one calibration camera (id and name from the session). Camera
+// roles, nominal intrinsics and the glass plate come from a rig prior: the --rig file if given,
+// else the rig.json the recorder copied into the session folder, else none (all cameras above,
+// roles "under_glass"/"below" in the session taken as below, no plate). Cameras are matched to
+// the prior by name, then by id.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/calibrate.h"
+#include "calib/detect.h"
+#include "calib/rig.h"
+
+namespace footscan {
+
+class ProgressReporter;
+
+struct SessionDetections {
+  CalibrationData data;                         // frames = the session's framesets
+  std::vector<std::vector<std::string>> rejected;  // per camera, "frameset N: reason"
+  int num_images = 0;                           // frames read over all cameras
+  int num_dropped = 0;                          // frames missing from framesets
+  std::optional<Rig> prior;                     // the rig prior used, if any
+  std::string prior_source;                     // its file ("" if none)
+};
+
+// Reads every frameset of the session at `folder` and detects the board in every frame.
+// Throws IoError/NotFound if the session cannot be opened or read, NotFound if the board is
+// found in no frame, InvalidArgument if a camera's frames change size.
+SessionDetections DetectInSession(const std::filesystem::path& folder, const BoardDefinition& board,
+                                  const std::optional<std::filesystem::path>& rig_prior_file,
+                                  const DetectOptions& options = {},
+                                  ProgressReporter* progress = nullptr);
+
+// The world frame for the data: the board on the glass if there is a plate and a camera below,
+// else the first camera.
+WorldFrame SessionWorldFrame(const CalibrationData& data);
+
+}  // namespace footscan
