@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "calib/calibrate_session_test_util.h"
+#include "calib/rig_io.h"
 #include "core/error.h"
 
 namespace footscan {
@@ -46,6 +47,33 @@ TEST(CalibrateSessionTest, RecoversFocalLengthsFromRenderedSession) {
   // The baseline: camera 1 is 0.12 m to the right of camera 0 (the world), within 2 mm.
   EXPECT_NEAR((result.rig.cameras[1].center_in_world() - Eigen::Vector3d(0.12, 0, 0)).norm(), 0.0,
               0.002);
+}
+
+TEST(CalibrateSessionTest, TakesRolesAndIntrinsicsFromTheSessionRigOrTheGivenPrior) {
+  Rig truth = testing::SessionTestRig();
+  const BoardDefinition board = testing::SessionTestBoard();
+  const std::filesystem::path folder = TempFolder("with_rig");
+  Rig session_rig = truth;
+  session_rig.cameras[1].pod = "pod-a";
+  testing::WriteBoardSession(folder, truth, board, testing::SessionTestPoses(board, 4, 3), true,
+                             RigToJson(session_rig).dump(2));
+  const SessionDetections from_session = DetectInSession(folder, board, std::nullopt);
+  EXPECT_EQ(from_session.prior_source, (folder / "rig.json").string());
+  ASSERT_EQ(from_session.data.cameras.size(), 2u);
+  EXPECT_EQ(from_session.data.cameras[1].pod, "pod-a");
+  EXPECT_DOUBLE_EQ(from_session.data.cameras[1].intrinsics.fx, 620.0);
+  // A given prior wins; cameras are matched by id when the names differ.
+  Rig prior = truth;
+  prior.cameras[0].name = "renamed";
+  prior.cameras[0].intrinsics.fx = 590.0;
+  prior.cameras[1].pod = "pod-b";
+  const std::filesystem::path prior_file = folder.parent_path() / "prior.json";
+  WriteRigFile(prior_file, prior);
+  const SessionDetections from_prior = DetectInSession(folder, board, prior_file);
+  EXPECT_EQ(from_prior.prior_source, prior_file.string());
+  EXPECT_EQ(from_prior.data.cameras[0].name, "left");  // names stay the session's
+  EXPECT_DOUBLE_EQ(from_prior.data.cameras[0].intrinsics.fx, 590.0);
+  EXPECT_EQ(from_prior.data.cameras[1].pod, "pod-b");
 }
 
 TEST(CalibrateSessionTest, NoBoardInAnyFrameIsNotFound) {

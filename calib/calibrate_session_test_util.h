@@ -93,17 +93,18 @@ inline std::vector<Rigid3d> SessionTestPoses(const BoardDefinition& board, int c
   return poses;
 }
 
-// Writes the session; `draw_board` false writes plain grey frames (no board anywhere).
+// Writes the session; `draw_board` false writes plain grey frames (no board anywhere);
+// `rig_json` (if not empty) becomes the session's rig.json.
 inline void WriteBoardSession(const std::filesystem::path& folder, const Rig& rig,
                               const BoardDefinition& board, const std::vector<Rigid3d>& poses,
-                              bool draw_board = true) {
+                              bool draw_board = true, const std::string& rig_json = "") {
   std::vector<SessionCamera> cameras;
   for (const RigCamera& camera : rig.cameras) {
     cameras.push_back({camera.id, camera.name, "sim:" + camera.name, "top"});
   }
   SessionWriterOptions options;
   options.segment.preallocate_bytes = 1 << 20;
-  auto writer = SessionWriter::Create(folder, cameras, options, {{"version", 1}});
+  auto writer = SessionWriter::Create(folder, cameras, options, {{"version", 1}}, rig_json);
   ASSERT_TRUE(writer) << writer.status().ToString();
   const BoardTexture texture = RenderBoardTexture(board, BoardFace::kFront, 60);
   for (size_t f = 0; f < poses.size(); ++f) {
