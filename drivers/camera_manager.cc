@@ -7,6 +7,8 @@
 #include "core/logging.h"
 #include "drivers/aravis/aravis_backend.h"
 #include "drivers/sim/sim_trigger.h"
+#include "drivers/usb_trigger/usb_trigger_box.h"
+#include "drivers/v4l2/v4l2_backend.h"
 
 namespace footscan {
 
@@ -31,6 +33,8 @@ CameraManager CameraManager::CreateDefault(const DefaultBackendOptions& options)
   (void)manager.AddBackend(CreateSimBackend(options.sim_cameras));
   (void)manager.AddTriggerBackend(CreateSimTriggerBackend(options.sim_trigger_wires));
   if (options.aravis) (void)manager.AddBackend(CreateAravisBackend());
+  if (options.v4l2) (void)manager.AddBackend(CreateV4l2Backend());
+  if (options.usb_trigger) (void)manager.AddTriggerBackend(CreateUsbTriggerBackend());
   return manager;
 }
 

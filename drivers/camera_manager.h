@@ -28,6 +28,8 @@ namespace footscan {
 // Which standard backends CreateDefault() adds.
 struct DefaultBackendOptions {
   bool aravis = true;                      // GigE Vision and USB3 Vision cameras
+  bool v4l2 = true;                        // UVC cameras (/dev/video*)
+  bool usb_trigger = true;                 // footscan USB trigger boxes (libusb)
   std::vector<SimCameraSpec> sim_cameras;  // sim cameras (test-pattern unless a source is set)
   std::vector<std::string> sim_trigger_wires = {"rig"};  // sim trigger sources, one per wire
 };
@@ -46,7 +48,8 @@ class CameraManager {
   CameraManager(CameraManager&&) noexcept;
   CameraManager& operator=(CameraManager&&) noexcept;
 
-  // The standard backends: "sim" (options.sim_cameras), "sim-trigger", "aravis".
+  // The standard backends: "sim" (options.sim_cameras), "sim-trigger", "aravis", "v4l2",
+  // "usb-trigger" (each real one can be switched off in the options).
   static CameraManager CreateDefault(const DefaultBackendOptions& options = {});
 
   // kAlreadyExists if a backend of that scheme is registered; kInvalidArgument for null.

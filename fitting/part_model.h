@@ -7,7 +7,7 @@
 //   SaveSuprModel("foot.npz", part.model);
 //   std::cout << FormatKinematicTree(part.model);
 //
-// What is derived from the full model (docs/models-parts.md):
+// What is derived from the full model (docs/models.md, "Part models"):
 //  - the joint set (eq. 5): joint j is kept iff some part vertex has a non-zero skinning
 //    weight on j or a non-zero posedirs entry in one of j's four quaternion features;
 //    parents re-mapped to the nearest kept ancestor, kept joints in the full model's
@@ -51,7 +51,7 @@ struct PartSeparationSummary {
   std::vector<int> joints_by_weight;      // full ids with a non-zero weight on the part
   std::vector<int> joints_by_activation;  // full ids with a non-zero posedirs entry
   // Largest |1 - sum of the kept joints' weights| before renormalisation (round-off only
-  // when the part is closed under eq. 5, see docs/models-parts.md).
+  // when the part is closed under eq. 5, see docs/models.md, "Part models").
   double max_weight_renormalisation = 0.0;
   // Rest-joint refit error of the local regressor over the shape samples (mm).
   double regressor_rms_mm = 0.0;

@@ -19,3 +19,16 @@ file(GLOB tool_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 foreach(test_source IN LISTS tool_tests)
   footscan_add_test(FOLDER tools SOURCE ${test_source} DEPS footscan_tools_lib)
 endforeach()
+
+# The project's own foot models, built by the build (never checked in): the demo and
+# integration tests use these files; unit tests build the model in-process.
+set(FOOTSCAN_MODEL_DIR ${PROJECT_BINARY_DIR}/models)
+add_custom_command(
+  OUTPUT ${FOOTSCAN_MODEL_DIR}/footscan-foot-right.npz ${FOOTSCAN_MODEL_DIR}/footscan-foot-left.npz
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${FOOTSCAN_MODEL_DIR}
+  COMMAND footscan model build --quiet -o ${FOOTSCAN_MODEL_DIR}/footscan-foot-right.npz
+  COMMAND footscan model build --quiet --side left -o ${FOOTSCAN_MODEL_DIR}/footscan-foot-left.npz
+  DEPENDS footscan
+  COMMENT "Building the footscan foot models (right and left)")
+add_custom_target(foot_models ALL
+  DEPENDS ${FOOTSCAN_MODEL_DIR}/footscan-foot-right.npz ${FOOTSCAN_MODEL_DIR}/footscan-foot-left.npz)

@@ -157,7 +157,7 @@ void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
                         "Rig prior for a session (roles, plate, nominal intrinsics); "
                         "default: the session's rig.json if it has one")
       ->excludes(images);
-  calibrate->add_option("--board", args->board_file, "Board file (docs/formats-board.md)")
+  calibrate->add_option("--board", args->board_file, "Board file (docs/formats.md)")
       ->required();
   calibrate->add_option("--board-id", args->board_id, "Board id in the file (default: first)");
   calibrate->add_option("-o,--output", args->output, "Rig file to write (JSON)")->required();

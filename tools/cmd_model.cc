@@ -11,7 +11,9 @@
 #include "fitting/foot_model_builder.h"
 #include "fitting/subdivision.h"
 #include "fitting/supr_forward.h"
+#include "fitting/part_model.h"
 #include "fitting/supr_io.h"
+#include "tools/cmd_model.h"
 #include "tools/command_registry.h"
 
 #include <CLI/CLI.hpp>
@@ -133,18 +135,7 @@ std::string InfoText(const SuprModel& model) {
       3 * model.num_joints(), model.num_shape_coeffs());
   text += fmt::format("posedirs non-zeros {}, skinning weights non-zeros {}\njoints:\n",
                       (model.posedirs.array() != 0).count(), (model.weights.array() != 0).count());
-  // The tree, children indented under their parents.
-  std::function<void(int, int)> print = [&](int joint, int depth) {
-    const std::string name =
-        joint < static_cast<int>(model.joint_names.size()) ? model.joint_names[joint] : "";
-    text += fmt::format("  {}{:>2} {}\n", std::string(2 * depth, ' '), joint, name);
-    for (int c = 0; c < model.num_joints(); ++c) {
-      if (model.parents[c] == joint) print(c, depth + 1);
-    }
-  };
-  for (int j = 0; j < model.num_joints(); ++j) {
-    if (model.parents[j] < 0) print(j, 0);
-  }
+  text += FormatKinematicTree(model);
   text += "shape components (RMS vertex displacement of beta_k = 1, mm):\n ";
   for (int k = 0; k < model.num_shape_coeffs(); ++k) {
     text += fmt::format(" {}:{:.2f}", k + 1,
@@ -194,10 +185,16 @@ void SetupBuild(CLI::App& model_app, const GlobalOptions& global) {
 
 void SetupInfo(CLI::App& model_app, const GlobalOptions& global) {
   auto file = std::make_shared<std::string>();
+  auto tree_only = std::make_shared<bool>(false);
   CLI::App* info = model_app.add_subcommand("info", "Sizes, joint tree and shape components");
   info->add_option("model", *file, "Model file (.npz)")->required();
-  info->callback([file, &global] {
+  info->add_flag("--tree", *tree_only, "Print only the kinematic tree (paper, Figure 3)");
+  info->callback([file, tree_only, &global] {
     const SuprModel model = LoadSuprModel(*file);
+    if (*tree_only && !global.json) {
+      std::cout << FormatKinematicTree(model);
+      return;
+    }
     std::cout << (global.json ? InfoJson(model).dump(2) + "\n" : InfoText(model));
   });
 }
@@ -314,6 +311,7 @@ void SetupModel(CLI::App& app, const GlobalOptions& global) {
   SetupInfo(*model, global);
   SetupPose(*model, global);
   SetupExport(*model, global);
+  SetupModelSeparate(*model, global);
 }
 
 const bool kRegistered = RegisterCommand("model", &SetupModel);
