@@ -11,7 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "core/image.h"
 #include "fitting/supr_io.h"
+#include "sim/ground_truth.h"
 #include "fitting/supr_test_models.h"
 #include "tools/command_registry.h"
 
@@ -133,6 +135,26 @@ TEST_F(CliWorkflow, SeparatesAPartModelFromAFullModel) {
   const CliRun no_ankle = Footscan({"model", "separate", full, "--part", "foot-right", "-o", part});
   EXPECT_EQ(no_ankle.code, 1);
   EXPECT_NE(no_ankle.err.find("--vertices"), std::string::npos) << no_ankle.err;
+}
+
+TEST_F(CliWorkflow, SimRenderWritesImagesMasksAndTruth) {
+  const fs::path out = dir_ / "render";
+  const nlohmann::json summary =
+      Json(Footscan({"sim", "render", "-o", out.string(), "--cameras", "9", "--samples-per-axis",
+                     "1", "--time", "0.5", "--json"}));
+  EXPECT_EQ(summary["cameras"], 1);
+  EXPECT_GT(summary["model_vertices_in_contact"].get<int>(), 0);
+  // The rest sole sinks up to ~1 cm under load (docs/simulation.md); at half load, millimetres.
+  EXPECT_GT(summary["max_deformation_mm"].get<double>(), 0.5);
+  EXPECT_LT(summary["max_deformation_mm"].get<double>(), 12.0);
+  const Image mask = ReadImage(out / "masks" / "below-heel-a.png");
+  int foreground = 0;
+  for (int y = 0; y < mask.height(); ++y)
+    for (int x = 0; x < mask.width(); ++x) foreground += mask.Row(y)[x] == 255 ? 1 : 0;
+  EXPECT_GT(foreground, mask.width() * mask.height() / 20) << "the sole fills the heel view";
+  const GroundTruth truth = ReadGroundTruth(out / "truth");
+  ASSERT_EQ(truth.framesets.size(), 1u);
+  EXPECT_GE(truth.framesets[0].fine_vertices.col(2).minCoeff(), 0.0) << "nothing below the glass";
 }
 
 TEST_F(CliWorkflow, DevicesListsSimCameras) {

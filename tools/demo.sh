@@ -2,7 +2,8 @@
 # The main job on the simulated rig, as far as the pipeline exists today (README, `make demo`).
 # Builds the project's own SUPR-Foot-structured model, poses, exports and measures it, checks
 # the default lab rig and projects the sole through the glass, lists the cameras of every
-# backend, records a short synchronized session from 12 sim cameras, verifies and exports it.
+# backend, records a short synchronized session from 12 sim cameras, verifies and exports it,
+# and renders a frameset of the simulated lab rig (foot pressed onto the glass) with its truth.
 # Every step must succeed; the script exits non-zero at the first that does not.
 #   tools/demo.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
@@ -67,6 +68,9 @@ step "session verify"             "$footscan" session verify "$out/session"
 step "session export (COLMAP folder)" "$footscan" session export "$out/session" \
     -o "$out/export" --frameset 0 --colmap
 
+step "sim render (lab rig, rocking foot)" bash -c \
+    "'$footscan' sim render -o '$out/render' --time 0.5 --json > '$out/render-summary.json'"
+
 echo
 echo "Figures:"
 python3 - "$out" <<'PY'
@@ -90,7 +94,13 @@ print(f"  foot model: {get(info,'vertices')} vertices, {get(info,'faces')} faces
 print(f"  mean foot (smooth mesh): length {mm('foot_length_m')} mm, ball width {mm('ball_width_m')} mm, "
       f"heel width {mm('heel_width_m')} mm, arch height index {get(meas,'arch_height_index'):.3f}")
 print(f"  sole point (0.06, 0, 0) seen through the glass by camera 8: {get(proj,'pixel')}")
-print(f"  session: {get(sess,'num_framesets')} framesets from {len(get(sess,'cameras',default=[]))} cameras")
+print(f"  session: {get(sess,'framesets','complete')} complete framesets of {get(sess,'framesets','count')} "
+      f"from {len(get(sess,'cameras',default=[]))} cameras, {get(sess,'framesets','missing_pulses')} missing pulses")
+render = load("render-summary.json")
+print(f"  rendered foot: {get(render,'model_vertices_in_contact')} model vertices on the glass, "
+      f"contact area {get(render,'contact_area_cm2', default=float('nan')):.1f} cm2, "
+      f"deepest deformation {get(render,'max_deformation_mm', default=float('nan')):.1f} mm "
+      f"(views: {out}/render/contact-sheet.png)")
 PY
 echo
 echo "Outputs in $out/ (log: $log). Reconstruction and fitting of the simulated sessions land"
