@@ -195,11 +195,16 @@ FootMeasurements MeasureFoot(const VertexMatrix& vertices, const FaceMatrix& fac
     }
     return points;
   };
-  // Heel width: breadth of the low part of the section at heel_station.
+  // Heel width: breadth of the low part of the section at heel_station, heights taken from
+  // the section's lowest point so that a lifted heel (plantar flexion, heel raise) is still
+  // measured across the heel and not reported as zero.
   const Eigen::Vector3d heel_origin = m.heel_point + options.heel_station * length * along;
+  const std::vector<Point2> heel_section = section(heel_origin, along, "heel");
+  double heel_bottom = 1e300;
+  for (const Point2& p : heel_section) heel_bottom = std::min(heel_bottom, p.y());
   double low = 1e300, high_t = -1e300;
-  for (const Point2& p : section(heel_origin, along, "heel")) {
-    if (p.y() > options.heel_max_height * length) continue;
+  for (const Point2& p : heel_section) {
+    if (p.y() - heel_bottom > options.heel_max_height * length) continue;
     low = std::min(low, p.x());
     high_t = std::max(high_t, p.x());
   }

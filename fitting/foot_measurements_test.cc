@@ -165,6 +165,20 @@ TEST(FootMeasurements, TemplateMatchesItsParameters) {
   EXPECT_LT(m.medial_ball_point.y(), m.lateral_ball_point.y());
 }
 
+// A heel lifted off the glass (the foot pitched heel-up about the toes) is still measured
+// across the heel: the low part of the heel section is taken from the section's own bottom.
+TEST(FootMeasurements, LiftedHeelKeepsItsWidth) {
+  const FootTemplate foot = BuildFootTemplate(FootShapeParams());
+  const VertexMatrix standing = FootModelToWorld(foot.vertices);
+  const FootMeasurements flat = MeasureFoot(standing, foot.faces);
+  const double pitch = 0.3;  // radians, heel up (17 degrees, a heel raise)
+  const Eigen::Matrix3d heel_up = Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  VertexMatrix lifted = (standing * heel_up.transpose()).eval();
+  lifted.col(2).array() -= lifted.col(2).minCoeff();
+  const FootMeasurements m = MeasureFoot(lifted, foot.faces);
+  EXPECT_NEAR(m.heel_width_m, flat.heel_width_m, 0.004);
+}
+
 TEST(FootMeasurements, JsonHasEveryMeasurement) {
   const Mesh box = Box(0.25, 0.1, 0.05);
   const FootMeasurements m = MeasureFoot(box.vertices, box.faces);
