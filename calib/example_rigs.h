@@ -1,6 +1,6 @@
 // Example rigs built in code: the default "lab" rig of ARCHITECTURE.md, written out as
-// tests/data/rigs/lab.json, and the look-at helper used to place cameras. The simulator keeps
-// its own, configurable rig layout generators (sim/); this one is the fixed reference.
+// tests/data/rigs/lab.json (the parametric rig of calib/rig_layout.h with default options), and
+// the look-at helper used to place cameras.
 #pragma once
 
 #include "calib/rig.h"
@@ -28,7 +28,7 @@ WorldBox LabFootRegion();
 
 // The default lab rig: 12 cameras of 1280 x 1024 px, f about 1700 px, mild Brown-Conrady
 // distortion; 8 above the glass in 4 stereo pods (azimuths 45, 135, 225, 315 degrees, about
-// 0.45 m from the foot, elevations 20 to 45 degrees, 0.1 m baselines), 4 below in 2 pods at
+// 0.50 m from the foot, elevations 20, 40, 28, 34 degrees, 0.1 m baselines), 4 below in 2 pods at
 // z = -0.35 m (under the heel and under the forefoot, 0.08 m baselines); a 450 x 300 x 12 mm
 // plate of index 1.52 with its top at z = 0; one trigger at 60 fps. Ids 1-8 above, 9-12 below.
 Rig MakeExampleLabRig();
