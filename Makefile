@@ -1,14 +1,19 @@
 # footscan: the two commands of the README and a few more for developers.
 #   make demo    install missing Debian packages, configure, build, run the main job (simulated rig)
 #   make test    install, build, prepare the test environment, run every test
-# Others: make build | deps | asan | tsan | bench | format | clean
+# Others: make build | deps | asan | tsan | fuzz | bench | format | clean
+#   make asan    every test under AddressSanitizer + UndefinedBehaviorSanitizer (build/asan)
+#   make tsan    the capture tests (recorder, sessions) under ThreadSanitizer (build/tsan)
+#   make fuzz    builds the libFuzzer targets (build/fuzz) and runs each for FUZZ_SECONDS
+# CI (.ci/run) calls make test, then ci-asan, ci-tsan and ci-fuzz: the same jobs building only
+# the targets they run. docs/reliability.md describes them.
 # Build tree: build/release (Ninja, Release, -Werror). JOBS defaults to the number of cores.
 
 JOBS ?= $(shell nproc)
 BUILD_DIR ?= build/release
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test demo asan tsan bench format clean
+.PHONY: all deps configure build test demo asan tsan fuzz ci-asan ci-tsan ci-fuzz bench format clean
 
 all: build
 
@@ -41,6 +46,27 @@ tsan: deps
 	cmake --build build/tsan -j$(JOBS)
 	tools/setup-test-env.sh
 	ctest --test-dir build/tsan -L 'capture' --output-on-failure --timeout 1800
+
+FUZZ_SECONDS ?= 20
+fuzz: deps
+	cmake --preset fuzz
+	cmake --build build/fuzz -j$(JOBS) --target fuzzers
+	FUZZ_SECONDS=$(FUZZ_SECONDS) tools/ci/run-fuzzers.sh build/fuzz
+
+# CI variants: build only what runs. The test executables of a label are the ctest names
+# with '/' replaced by '_' (cmake/FootscanHelpers.cmake).
+TSAN_LABEL ?= capture
+ci-asan: asan
+
+ci-tsan: deps
+	cmake --preset tsan -DFOOTSCAN_WERROR=ON
+	cmake --build build/tsan -j$(JOBS) --target \
+	    $$(ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
+	tools/setup-test-env.sh
+	TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	    ctest --test-dir build/tsan -L '$(TSAN_LABEL)' --output-on-failure --timeout 1800
+
+ci-fuzz: fuzz
 
 bench: build
 	tools/run-benchmarks.sh $(BUILD_DIR)
