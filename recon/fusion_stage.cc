@@ -1,0 +1,83 @@
+#include "recon/fusion_stage.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/logging.h"
+
+namespace footscan {
+
+void FusionOptions::Check() const {
+  tsdf.Check();
+  marching.Check();
+  cleanup.Check();
+}
+
+std::string FusionSummary::BriefReport() const {
+  return fmt::format(
+      "fusion: {} depth maps -> {} faces, {}, {:.3f} s (tsdf {:.3f}, marching {:.3f}, cleanup "
+      "{:.3f})",
+      num_depth_maps, cleanup.output_faces,
+      watertight() ? "watertight" : fmt::format("{} boundary loops", cleanup.boundary_loops),
+      seconds, tsdf.seconds, marching.seconds, cleanup.seconds);
+}
+
+std::string FusionSummary::FullReport() const {
+  return fmt::format("{}\n  {}\n  {}, {} triangles skipped\n  {}", BriefReport(),
+                     tsdf.BriefReport(), marching.BriefReport(), skipped_faces,
+                     cleanup.BriefReport());
+}
+
+void CheckDepthMapsAgainstRig(const Rig& rig, const std::vector<DepthMap>& depth_maps) {
+  for (const DepthMap& map : depth_maps) {
+    const RigCamera& camera = rig.Camera(map.camera_id);  // NotFound names the ids there are
+    if (map.width != camera.width || map.height != camera.height) {
+      throw InvalidArgument(fmt::format(
+          "depth map of camera {} ({}): size {} x {} px differs from the rig's {} x {} px; was it "
+          "computed with another calibration?",
+          map.camera_id, camera.name, map.width, map.height, camera.width, camera.height));
+    }
+  }
+  if (rig.plate && (std::abs(rig.plate->offset_m) > 1e-9 ||
+                    (rig.plate->normal - Eigen::Vector3d::UnitZ()).norm() > 1e-9)) {
+    throw InvalidArgument(fmt::format(
+        "rig '{}': the glass top must be the plane z = 0 with normal +z (the world frame of "
+        "ARCHITECTURE.md), got offset {} m and normal ({}, {}, {}); re-express the calibration",
+        rig.name, rig.plate->offset_m, rig.plate->normal.x(), rig.plate->normal.y(),
+        rig.plate->normal.z()));
+  }
+}
+
+FusionResult FuseDepthMaps(const Rig& rig, const std::vector<DepthMap>& depth_maps,
+                           const FusionOptions& options) {
+  options.Check();
+  CheckDepthMapsAgainstRig(rig, depth_maps);
+  const auto t0 = std::chrono::steady_clock::now();
+  FusionResult result;
+  FusionSummary& s = result.summary;
+  s.num_depth_maps = depth_maps.size();
+  TsdfIntegration fused = IntegrateTsdf(depth_maps, options.tsdf);
+  s.tsdf = fused.summary;
+  IsoSurface surface = ExtractIsoSurface(fused.volume, options.marching);
+  fused.volume = TsdfVolume();  // release the volume before meshing
+  s.marching = surface.summary;
+  const auto t_build = std::chrono::steady_clock::now();
+  BuiltMesh built = BuildMesh(surface.vertices, surface.faces);
+  s.skipped_faces = built.skipped_faces;
+  const double build_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_build).count();
+  s.marching.seconds += build_seconds;
+  MeshCleanupOptions cleanup = options.cleanup;
+  cleanup.glass_z_m = 0.0;
+  CleanedMesh cleaned = CleanupMesh(std::move(built.mesh), cleanup);
+  s.cleanup = cleaned.summary;
+  result.mesh = std::move(cleaned.mesh);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  FOOTSCAN_LOG_DEBUG("recon", "{}", s.FullReport());
+  return result;
+}
+
+}  // namespace footscan

@@ -1,0 +1,59 @@
+// The fusion stage of per-frameset reconstruction (docs/reconstruction-fusion.md): the depth
+// stage's oriented world points of every pod -> TSDF (recon/tsdf.h) -> marching tetrahedra
+// (recon/marching_cubes.h) -> OpenMesh cleanup (recon/mesh_cleanup.h): one mesh in metres in the
+// world frame, nothing below the glass top, closed at the glass where the sole touches it.
+//
+//   const FusionResult fused = FuseDepthMaps(rig, depth_maps, FusionOptions{});
+//   WriteMesh("frame.ply", fused.mesh);
+//   FOOTSCAN_LOG_INFO("recon", "{}", fused.summary.BriefReport());
+//
+// The COLMAP backend (recon/colmap_backend.h) takes the same input and returns the same result.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "calib/rig.h"
+#include "core/mesh.h"
+#include "recon/depth_map.h"
+#include "recon/marching_cubes.h"
+#include "recon/mesh_cleanup.h"
+#include "recon/tsdf.h"
+
+namespace footscan {
+
+struct FusionOptions {
+  TsdfOptions tsdf;                // voxel size, band, scan volume
+  MarchingCubesOptions marching;   // weight below which a voxel counts as unobserved
+  MeshCleanupOptions cleanup;      // components, holes, decimation, glass clamp
+  void Check() const;
+};
+
+struct FusionSummary {
+  size_t num_depth_maps = 0;
+  TsdfSummary tsdf;
+  MarchingCubesSummary marching;
+  size_t skipped_faces = 0;  // marching triangles OpenMesh could not add (non-manifold)
+  MeshCleanupSummary cleanup;
+  double seconds = 0.0;      // the whole stage
+  bool watertight() const { return cleanup.boundary_loops == 0; }
+  // "fusion: 6 depth maps -> 79998 faces, watertight, 0.61 s (tsdf 0.35, marching 0.09, ...)"
+  std::string BriefReport() const;
+  std::string FullReport() const;
+};
+
+struct FusionResult {
+  TriMesh mesh;
+  FusionSummary summary;
+};
+
+// Throws InvalidArgument for bad options or a depth map naming no camera of the rig (NotFound)
+// and NotFound when no depth map has a usable sample (e.g. the foot not in view).
+FusionResult FuseDepthMaps(const Rig& rig, const std::vector<DepthMap>& depth_maps,
+                           const FusionOptions& options);
+
+// Checks that every depth map names a camera of the rig and that its samples are in the world
+// frame the rig defines (glass top z = 0). Shared with the COLMAP backend.
+void CheckDepthMapsAgainstRig(const Rig& rig, const std::vector<DepthMap>& depth_maps);
+
+}  // namespace footscan

@@ -1,0 +1,202 @@
+#include "recon/mesh_cleanup.h"
+
+#include <OpenMesh/Core/System/omstream.hh>
+#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
+#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <vector>
+
+#include "core/options.h"
+
+namespace footscan {
+namespace {
+
+using VertexHandle = TriMesh::VertexHandle;
+using HalfedgeHandle = TriMesh::HalfedgeHandle;
+
+// Connected components over shared edges; returns the component of every face.
+std::vector<int> FaceComponents(const TriMesh& mesh, int& count) {
+  std::vector<int> component(mesh.n_faces(), -1);
+  std::vector<TriMesh::FaceHandle> stack;
+  count = 0;
+  for (const auto start : mesh.faces()) {
+    if (component[start.idx()] >= 0) continue;
+    stack.assign(1, start);
+    component[start.idx()] = count;
+    while (!stack.empty()) {
+      const auto f = stack.back();
+      stack.pop_back();
+      for (const auto g : mesh.ff_range(f)) {
+        if (component[g.idx()] < 0) {
+          component[g.idx()] = count;
+          stack.push_back(g);
+        }
+      }
+    }
+    ++count;
+  }
+  return component;
+}
+
+size_t KeepLargestComponent(TriMesh& mesh, size_t& components) {
+  int count = 0;
+  const std::vector<int> component = FaceComponents(mesh, count);
+  components = static_cast<size_t>(count);
+  if (count <= 1) return 0;
+  std::vector<size_t> sizes(static_cast<size_t>(count), 0);
+  for (int c : component) ++sizes[static_cast<size_t>(c)];
+  const int largest = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+  size_t removed = 0;
+  for (const auto f : mesh.faces()) {
+    if (component[f.idx()] != largest) {
+      mesh.delete_face(f, true);
+      ++removed;
+    }
+  }
+  mesh.garbage_collection();
+  return removed;
+}
+
+std::vector<std::vector<HalfedgeHandle>> BoundaryLoops(const TriMesh& mesh) {
+  std::vector<std::vector<HalfedgeHandle>> loops;
+  std::vector<char> seen(mesh.n_halfedges(), 0);
+  for (const auto h : mesh.halfedges()) {
+    if (!mesh.is_boundary(h) || seen[h.idx()]) continue;
+    std::vector<HalfedgeHandle> loop;
+    HalfedgeHandle g = h;
+    do {
+      seen[g.idx()] = 1;
+      loop.push_back(g);
+      g = mesh.next_halfedge_handle(g);
+    } while (g != h && !seen[g.idx()] && loop.size() <= mesh.n_halfedges());
+    loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+// Closes each small boundary loop with a fan around its centroid (a triangle: one face).
+size_t FillSmallHoles(TriMesh& mesh, size_t max_edges) {
+  size_t filled = 0;
+  for (const auto& loop : BoundaryLoops(mesh)) {
+    if (loop.size() < 3 || loop.size() > max_edges) continue;
+    if (loop.size() == 3) {
+      filled += mesh.add_face(mesh.from_vertex_handle(loop[0]), mesh.from_vertex_handle(loop[1]),
+                              mesh.from_vertex_handle(loop[2]))
+                    .is_valid();
+      continue;
+    }
+    TriMesh::Point centre(0, 0, 0);
+    for (const auto h : loop) centre += mesh.point(mesh.from_vertex_handle(h));
+    centre /= static_cast<double>(loop.size());
+    const VertexHandle c = mesh.add_vertex(centre);
+    bool ok = true;
+    for (const auto h : loop) {
+      ok &= mesh.add_face(mesh.from_vertex_handle(h), mesh.to_vertex_handle(h), c).is_valid();
+    }
+    filled += ok;
+  }
+  return filled;
+}
+
+void Decimate(TriMesh& mesh, const MeshCleanupOptions& options) {
+  if (options.target_faces == 0 || mesh.n_faces() <= options.target_faces) return;
+  mesh.update_face_normals();
+  OpenMesh::Decimater::DecimaterT<TriMesh> decimater(mesh);
+  OpenMesh::Decimater::ModQuadricT<TriMesh>::Handle quadric;
+  OpenMesh::Decimater::ModNormalFlippingT<TriMesh>::Handle flipping;
+  decimater.add(quadric);
+  decimater.add(flipping);
+  decimater.module(quadric).unset_max_err();
+  decimater.module(flipping).set_max_normal_deviation(options.max_normal_flip_deg);
+  decimater.initialize();
+  decimater.decimate_to_faces(0, options.target_faces);
+  mesh.garbage_collection();
+}
+
+}  // namespace
+
+void MeshCleanupOptions::Check() const {
+  OptionChecker check("MeshCleanupOptions");
+  check.InRange("max_normal_flip_deg", max_normal_flip_deg, 1e-3, 180.0);
+  check.That("target_faces", target_faces, target_faces == 0 || target_faces >= 4,
+             "must be 0 (no decimation) or >= 4");
+}
+
+std::string MeshCleanupSummary::BriefReport() const {
+  return fmt::format(
+      "cleanup: {} -> {} faces ({} components, {} faces dropped, {} holes filled, {} boundary "
+      "loops left, {} vertices clamped to the glass) in {:.3f} s",
+      input_faces, output_faces, components, removed_faces, holes_filled, boundary_loops,
+      clamped_vertices, seconds);
+}
+
+CleanedMesh CleanupMesh(TriMesh mesh, const MeshCleanupOptions& options) {
+  options.Check();
+  const auto t0 = std::chrono::steady_clock::now();
+  CleanedMesh result;
+  MeshCleanupSummary& s = result.summary;
+  s.input_vertices = mesh.n_vertices();
+  s.input_faces = mesh.n_faces();
+  if (options.keep_largest_component) s.removed_faces = KeepLargestComponent(mesh, s.components);
+  if (options.max_hole_edges > 0) s.holes_filled = FillSmallHoles(mesh, options.max_hole_edges);
+  Decimate(mesh, options);
+  if (options.clamp_to_glass) {
+    for (const auto v : mesh.vertices()) {
+      auto p = mesh.point(v);
+      if (p[2] < options.glass_z_m) {
+        p[2] = options.glass_z_m;
+        mesh.set_point(v, p);
+        ++s.clamped_vertices;
+      }
+    }
+  }
+  mesh.update_normals();
+  s.boundary_loops = CountBoundaryLoops(mesh);
+  s.output_vertices = mesh.n_vertices();
+  s.output_faces = mesh.n_faces();
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.mesh = std::move(mesh);
+  return result;
+}
+
+BuiltMesh BuildMesh(const VertexMatrix& vertices, const FaceMatrix& faces) {
+  BuiltMesh built;
+  TriMesh& mesh = built.mesh;
+  mesh.reserve(static_cast<size_t>(vertices.rows()), static_cast<size_t>(faces.rows()) * 3 / 2,
+               static_cast<size_t>(faces.rows()));
+  std::vector<VertexHandle> handles;
+  handles.reserve(static_cast<size_t>(vertices.rows()));
+  // OpenMesh reports each rejected face on its error stream; they are counted instead.
+  const bool was_enabled = omerr().is_enabled();
+  omerr().disable();
+  for (Eigen::Index i = 0; i < vertices.rows(); ++i) {
+    handles.push_back(mesh.add_vertex(TriMesh::Point(vertices(i, 0), vertices(i, 1), vertices(i, 2))));
+  }
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    bool in_range = true;
+    for (int c = 0; c < 3; ++c) in_range &= faces(f, c) >= 0 && faces(f, c) < vertices.rows();
+    if (!in_range || !mesh.add_face(handles[faces(f, 0)], handles[faces(f, 1)], handles[faces(f, 2)])
+                          .is_valid()) {
+      ++built.skipped_faces;
+    }
+  }
+  if (was_enabled) omerr().enable();
+  // Vertices left without a face (their triangles were skipped) go.
+  bool removed = false;
+  for (const auto v : mesh.vertices()) {
+    if (mesh.is_isolated(v)) {
+      mesh.delete_vertex(v, false);
+      removed = true;
+    }
+  }
+  if (removed) mesh.garbage_collection();
+  mesh.update_normals();
+  return built;
+}
+
+size_t CountBoundaryLoops(const TriMesh& mesh) { return BoundaryLoops(mesh).size(); }
+
+}  // namespace footscan
