@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
+#include "calib/board.h"
 #include "calib/rig_io.h"
 #include "core/error.h"
 #include "core/json_io.h"
@@ -39,6 +42,74 @@ Eigen::VectorXd ToVector(const std::vector<double>& values) {
 
 std::string FramesetStem(frameset_id_t frameset) { return fmt::format("framesets/{:06d}", frameset); }
 
+nlohmann::json PoseJson(const Rigid3d& pose) {
+  return {{"rotation_xyzw", {pose.rotation.x(), pose.rotation.y(), pose.rotation.z(),
+                             pose.rotation.w()}},
+          {"translation", Vector(pose.translation)}};
+}
+
+Rigid3d ReadPose(const JsonReader& pose) {
+  const std::vector<double> q = pose.Numbers("rotation_xyzw", 4);
+  const Eigen::Quaterniond rotation(q[3], q[0], q[1], q[2]);
+  if (std::abs(rotation.norm() - 1.0) > 1e-6) pose.Fail("rotation_xyzw", "expected a unit quaternion");
+  return Rigid3d(rotation, ToVector(pose.Numbers("translation", 3)));
+}
+
+constexpr const char* kCalibrationFile = "calibration.json";
+constexpr const char* kBoardsFile = "boards.json";
+
+void WriteCalibration(const std::filesystem::path& dir, const TruthCalibration& calibration) {
+  SaveBoardFile(dir / kBoardsFile, calibration.boards);
+  nlohmann::json poses = nlohmann::json::array();
+  for (const CalibBoardPose& p : calibration.poses) {
+    poses.push_back({{"frameset", p.frameset}, {"board", p.board_id},
+                     {"world_from_board", PoseJson(p.world_from_board)}, {"on_glass", p.on_glass},
+                     {"aimed_at", p.aimed_at == kInvalidId<camera_id_t> ? nlohmann::json(nullptr)
+                                                                        : nlohmann::json(p.aimed_at)}});
+  }
+  nlohmann::json sightings = nlohmann::json::array();
+  for (const BoardSighting& s : calibration.sightings) {
+    sightings.push_back({{"frameset", s.frameset}, {"camera", s.camera},
+                         {"face", s.face == BoardFace::kFront ? "front" : "back"}});
+  }
+  WriteJsonFileAtomic(dir / kCalibrationFile, {{"boards", kBoardsFile}, {"poses", poses},
+                                               {"sightings", sightings}});
+}
+
+TruthCalibration ReadCalibration(const std::filesystem::path& dir, const std::string& file) {
+  const std::filesystem::path path = dir / file;
+  const nlohmann::json doc = ReadJsonFile(path);
+  const JsonReader root(doc, path.string());
+  TruthCalibration calibration;
+  calibration.boards = LoadBoardFile(dir / root.Get<std::string>("boards"));
+  auto known_board = [&](const std::string& id) {
+    for (const BoardDefinition& b : calibration.boards) {
+      if (b.id == id) return true;
+    }
+    return false;
+  };
+  for (const JsonReader& entry : root.Array("poses")) {
+    CalibBoardPose pose;
+    pose.frameset = entry.Get<int>("frameset");
+    pose.board_id = entry.Get<std::string>("board");
+    if (!known_board(pose.board_id)) entry.Fail("board", "expected a board id of the board file");
+    pose.world_from_board = ReadPose(entry.Object("world_from_board"));
+    pose.on_glass = entry.Get<bool>("on_glass");
+    pose.aimed_at = entry.GetOr<camera_id_t>("aimed_at", kInvalidId<camera_id_t>);
+    calibration.poses.push_back(pose);
+  }
+  for (const JsonReader& entry : root.Array("sightings")) {
+    BoardSighting sighting;
+    sighting.frameset = entry.Get<int>("frameset");
+    sighting.camera = entry.Get<camera_id_t>("camera");
+    const std::string face = entry.Get<std::string>("face");
+    if (face != "front" && face != "back") entry.Fail("face", "expected \"front\" or \"back\"");
+    sighting.face = face == "front" ? BoardFace::kFront : BoardFace::kBack;
+    calibration.sightings.push_back(sighting);
+  }
+  return calibration;
+}
+
 }  // namespace
 
 TruthFrameset MakeTruthFrameset(frameset_id_t frameset, const MotionFrame& motion,
@@ -75,27 +146,45 @@ void WriteGroundTruth(const std::filesystem::path& dir, const GroundTruth& truth
         {"mesh", stem.substr(10) + ".ply"},
         {"params", {{"pose", Vector(f.params.pose)}, {"betas", Vector(f.params.betas)},
                     {"trans", Vector(f.params.trans)}}},
-        {"world_from_model",
-         {{"rotation_xyzw", {f.world_from_model.rotation.x(), f.world_from_model.rotation.y(),
-                             f.world_from_model.rotation.z(), f.world_from_model.rotation.w()}},
-          {"translation", Vector(f.world_from_model.translation)}}},
+        {"world_from_model", PoseJson(f.world_from_model)},
         {"load", {{"load_fraction", f.load_fraction}, {"com_fraction", f.com_fraction}}},
         {"contact_model_vertices", ContactIds(f.model_contact)},
         {"contact_fine_vertices", ContactIds(f.fine_contact)}};
     WriteJsonFileAtomic(dir / (stem + ".json"), frame);
     index.push_back({{"frameset", f.frameset}, {"time_s", f.time_s}, {"file", stem + ".json"}});
   }
-  const TruthSubject& s = truth.subject;
-  WriteJsonFileAtomic(
-      dir / "truth.json",
-      {{"format", std::string(kTruthFormat)},
-       {"version", kTruthFormatVersion},
-       {"rig", "rig.json"},
-       {"subject", {{"name", s.name}, {"side", s.side}, {"model", s.model},
-                    {"num_model_vertices", s.num_model_vertices},
-                    {"num_fine_vertices", s.num_fine_vertices},
-                    {"subdivision_levels", s.subdivision_levels}}},
-       {"framesets", index}});
+  nlohmann::json root = {{"format", std::string(kTruthFormat)},
+                         {"version", kTruthFormatVersion},
+                         {"kind", truth.kind},
+                         {"rig", "rig.json"},
+                         {"framesets", index}};
+  if (truth.kind == "foot") {
+    const TruthSubject& s = truth.subject;
+    root["subject"] = {{"name", s.name}, {"side", s.side}, {"model", s.model},
+                       {"num_model_vertices", s.num_model_vertices},
+                       {"num_fine_vertices", s.num_fine_vertices},
+                       {"subdivision_levels", s.subdivision_levels}};
+  }
+  if (truth.calibration) {
+    WriteCalibration(dir, *truth.calibration);
+    root["calibration"] = kCalibrationFile;
+  }
+  if (!truth.masks.empty()) root["masks"] = truth.masks;
+  WriteJsonFileAtomic(dir / "truth.json", root);
+}
+
+std::filesystem::path TruthMaskPath(const std::filesystem::path& dir, const GroundTruth& truth,
+                                    frameset_id_t frameset, const std::string& camera_name) {
+  if (truth.masks.empty()) throw FailedPrecondition("ground truth: no masks were written");
+  std::string file = truth.masks;
+  const auto replace = [&](const std::string& key, const std::string& value) {
+    for (size_t at = file.find(key); at != std::string::npos; at = file.find(key, at + value.size())) {
+      file.replace(at, key.size(), value);
+    }
+  };
+  replace("{frameset}", fmt::format("{:06d}", frameset));
+  replace("{camera}", camera_name);
+  return dir / file;
 }
 
 namespace {
@@ -112,10 +201,7 @@ TruthFrameset ReadFrameset(const std::filesystem::path& dir, const std::string& 
   f.params.pose = ToVector(params.Numbers("pose"));
   f.params.betas = ToVector(params.Numbers("betas"));
   f.params.trans = ToVector(params.Numbers("trans", 3));
-  const JsonReader pose = root.Object("world_from_model");
-  const std::vector<double> q = pose.Numbers("rotation_xyzw", 4);
-  f.world_from_model = Rigid3d(Eigen::Quaterniond(q[3], q[0], q[1], q[2]),
-                               ToVector(pose.Numbers("translation", 3)));
+  f.world_from_model = ReadPose(root.Object("world_from_model"));
   const JsonReader load = root.Object("load");
   f.load_fraction = load.Get<double>("load_fraction");
   f.com_fraction = load.Get<double>("com_fraction");
@@ -144,11 +230,24 @@ GroundTruth ReadGroundTruth(const std::filesystem::path& dir) {
     root.Fail("format", fmt::format("expected \"{}\", got \"{}\"", kTruthFormat, format));
   }
   const int version = root.Get<int>("version");
-  if (version != kTruthFormatVersion) {
-    root.Fail("version", fmt::format("expected {}, got {}", kTruthFormatVersion, version));
+  if (version != 1 && version != kTruthFormatVersion) {
+    root.Fail("version", fmt::format("expected 1 or {}, got {}", kTruthFormatVersion, version));
   }
   GroundTruth truth;
+  if (version >= 2) {
+    truth.kind = root.Get<std::string>("kind");
+    if (truth.kind != "foot" && truth.kind != "calibration") {
+      root.Fail("kind", "expected \"foot\" or \"calibration\"");
+    }
+    truth.masks = root.GetOr<std::string>("masks", "");
+    if (root.Has("calibration")) {
+      truth.calibration = ReadCalibration(dir, root.Get<std::string>("calibration"));
+    } else if (truth.kind == "calibration") {
+      root.Fail("calibration", "missing (required for kind \"calibration\")");
+    }
+  }
   truth.rig = ReadRigFile(dir / root.Get<std::string>("rig"));
+  if (truth.kind != "foot") return truth;
   const JsonReader subject = root.Object("subject");
   truth.subject = {subject.Get<std::string>("name"), subject.Get<std::string>("side"),
                    subject.Get<std::string>("model"), subject.Get<int>("num_model_vertices"),

@@ -1,14 +1,20 @@
-// The simulator's ground truth beside a session (docs/formats.md), version 1:
-//   TRUTH/truth.json          {"format": "footscan-sim-truth", "version": 1, "rig": "rig.json",
-//                              "subject": {...}, "framesets": [{"frameset", "time_s",
-//                              "file": "framesets/000000.json"}, ...]}
+// The simulator's ground truth beside a session (docs/formats.md), version 2 (reads 1 and 2):
+//   TRUTH/truth.json          {"format": "footscan-sim-truth", "version": 2, "kind": "foot",
+//                              "rig": "rig.json", "subject": {...}, "framesets": [{"frameset",
+//                              "time_s", "file": "framesets/000000.json"}, ...],
+//                              "masks": "masks/{frameset}/{camera}.png" (optional)}
 //   TRUTH/rig.json            the true rig (calib/rig_io.h)
 //   TRUTH/framesets/NNNNNN.json  model parameters, world_from_model, load signal, contact
 //                              labels (vertex ids in contact) of the model and the fine mesh
 //   TRUTH/framesets/NNNNNN.ply   the deformed high-resolution foot mesh, world frame, metres
+// Version 2 adds "kind" ("foot", or "calibration": no subject, no foot framesets, and
+// "calibration": "calibration.json" with the true board poses and full-board sightings, the
+// boards in a board file "boards.json"), and the optional per-camera foreground masks.
+// Version 1 files read as kind "foot" without masks.
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,12 +23,13 @@
 #include "core/rigid3.h"
 #include "core/types.h"
 #include "fitting/supr_forward.h"
+#include "sim/calib_scenes.h"
 #include "sim/contact_deformation.h"
 
 namespace footscan {
 
 inline constexpr std::string_view kTruthFormat = "footscan-sim-truth";
-inline constexpr int kTruthFormatVersion = 1;
+inline constexpr int kTruthFormatVersion = 2;  // written; 1 and 2 are read
 
 struct TruthSubject {
   std::string name;        // e.g. "right-seed1"
@@ -46,11 +53,29 @@ struct TruthFrameset {
   std::vector<uint8_t> fine_contact;   // one per fine vertex
 };
 
-struct GroundTruth {
-  Rig rig;
-  TruthSubject subject;
-  std::vector<TruthFrameset> framesets;
+// The board poses of a calibration session, one per frameset (CalibBoardPose::frameset), and
+// which camera sees which face whole (the sightings of the recorded framesets and cameras).
+struct TruthCalibration {
+  std::vector<BoardDefinition> boards;
+  std::vector<CalibBoardPose> poses;
+  std::vector<BoardSighting> sightings;
 };
+
+struct GroundTruth {
+  std::string kind = "foot";  // "foot" or "calibration" (version 1: always "foot")
+  Rig rig;
+  TruthSubject subject;                  // kind foot
+  std::vector<TruthFrameset> framesets;  // kind foot
+  std::optional<TruthCalibration> calibration;  // kind calibration
+  // Per-camera foreground masks (8-bit PNG, 255 = foot), relative to the truth folder, with
+  // {frameset} (6 digits) and {camera} (camera name) replaced; "" = none written.
+  std::string masks;
+};
+
+inline constexpr std::string_view kTruthMaskPattern = "masks/{frameset}/{camera}.png";
+// The mask file of a frameset and camera (truth.masks must be set; FailedPrecondition if not).
+std::filesystem::path TruthMaskPath(const std::filesystem::path& dir, const GroundTruth& truth,
+                                    frameset_id_t frameset, const std::string& camera_name);
 
 // A frameset's truth from a simulated foot frame.
 TruthFrameset MakeTruthFrameset(frameset_id_t frameset, const MotionFrame& motion,

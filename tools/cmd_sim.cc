@@ -8,8 +8,16 @@
 //   DIR/masks/<camera>.png     foreground masks (ground truth)
 //   DIR/contact-sheet.png      all views on one page
 //   DIR/truth/                 ground truth (docs/formats.md, "Simulator ground truth")
+//
+// `footscan sim record SCENE -o SESSION [--frames N] [--samples-per-axis N] [--seed N]
+//                       [--no-noise] [--no-masks]`
+// Renders a scene file (docs/formats.md, "Simulated sessions and scene files") through the sim
+// camera backend and the capture recorder into a normal session, with SESSION/truth/ beside it
+// (sim/sim_record.h). Stops early on SIGINT (the session is still finalized).
 #include <fmt/format.h>
 
+#include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -17,12 +25,15 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/json_io.h"
 #include "sim/contact_deformation.h"
 #include "sim/ground_truth.h"
 #include "sim/motions.h"
 #include "sim/render.h"
 #include "sim/render_contact_sheet.h"
 #include "sim/rig_layouts.h"
+#include "sim/sim_record.h"
+#include "sim/sim_scene_file.h"
 #include "sim/subjects.h"
 #include "tools/command_registry.h"
 
@@ -112,6 +123,79 @@ void RenderOneFrameset(const RenderArguments& args, const GlobalOptions& global)
   }
 }
 
+struct SceneArguments {
+  std::string scene;
+  std::optional<int> frames, samples_per_axis;
+  std::optional<uint64_t> seed;
+  bool no_noise = false;
+};
+
+// The scene file with the command line's overrides (applied to the document, so that errors
+// name the field).
+SimScene LoadScene(const SceneArguments& args) {
+  nlohmann::json doc = ReadJsonFile(args.scene);
+  if (args.frames) {
+    if (doc.value("kind", "") == "calibration") {
+      doc["calibration"]["max_framesets"] = *args.frames;
+    } else {
+      doc["motion"].erase("duration_s");
+      doc["motion"]["frames"] = *args.frames;
+    }
+  }
+  if (args.samples_per_axis) doc["render"]["samples_per_axis"] = *args.samples_per_axis;
+  if (args.seed) doc["render"]["seed"] = *args.seed;
+  if (args.no_noise) doc["render"]["noise"] = false;
+  return ParseSimScene(doc, args.scene);
+}
+
+void AddSceneOptions(CLI::App* command, SceneArguments& args) {
+  command->add_option("SCENE", args.scene, "Scene file (footscan-sim-scene JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  command->add_option("--frames", args.frames, "Framesets to render (calibration: first poses)")
+      ->check(CLI::PositiveNumber);
+  command->add_option("--samples-per-axis", args.samples_per_axis,
+                      "n x n stratified samples per pixel")
+      ->check(CLI::Range(1, 8));
+  command->add_option("--seed", args.seed, "Render seed (sampling jitter and sensor noise)");
+  command->add_flag("--no-noise", args.no_noise, "No shot or read noise");
+}
+
+std::atomic<bool> g_sim_stop{false};
+extern "C" void OnSimStopSignal(int) { g_sim_stop.store(true); }
+
+struct RecordArguments {
+  SceneArguments scene;
+  std::string output;
+  bool no_masks = false;
+};
+
+void RecordScene(const RecordArguments& args, const GlobalOptions& global) {
+  const SimScene scene = LoadScene(args.scene);
+  SimRecordOptions options;
+  options.write_masks = !args.no_masks;
+  options.progress = global.quiet ? ProgressReporter::Mode::kNever : ProgressReporter::Mode::kAuto;
+  g_sim_stop.store(false);
+  options.stop_flag = &g_sim_stop;
+  auto previous_int = std::signal(SIGINT, OnSimStopSignal);
+  auto previous_term = std::signal(SIGTERM, OnSimStopSignal);
+  SimRecordSummary summary;
+  try {
+    summary = RecordSimSession(scene, args.output, options);
+  } catch (...) {
+    std::signal(SIGINT, previous_int);
+    std::signal(SIGTERM, previous_term);
+    throw;
+  }
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
+  if (global.json) {
+    std::cout << summary.ToJson().dump(2) << "\n";
+  } else {
+    std::cout << summary.BriefReport() << "\n";
+  }
+}
+
 void SetupSim(CLI::App& app, const GlobalOptions& global) {
   CLI::App* sim = app.add_subcommand("sim", "The simulated rig: render frames with ground truth");
   sim->require_subcommand(1);
@@ -131,6 +215,15 @@ void SetupSim(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(1, 8));
   render->add_option("--cameras", args->cameras, "Only these camera ids")->delimiter(',');
   render->callback([args, &global] { RenderOneFrameset(*args, global); });
+
+  auto record_args = std::make_shared<RecordArguments>();
+  CLI::App* record = sim->add_subcommand(
+      "record", "Render a scene file into a recorded session (sim cameras, the capture "
+                "recorder), with the ground truth in SESSION/truth");
+  AddSceneOptions(record, record_args->scene);
+  record->add_option("-o,--output", record_args->output, "Session folder to create")->required();
+  record->add_flag("--no-masks", record_args->no_masks, "Do not write the truth masks");
+  record->callback([record_args, &global] { RecordScene(*record_args, global); });
 }
 
 const bool kRegistered = RegisterCommand("sim", &SetupSim);
