@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
+#include <cmath>
 #include <optional>
 #include <random>
 #include <set>
@@ -77,6 +78,39 @@ void SyntheticDepthOptions::Check() const {
   check.GreaterEqual("normal_noise_rad", normal_noise_rad, 0.0);
   check.That("min_cos_angle", min_cos_angle, min_cos_angle >= 0.0 && min_cos_angle < 1.0,
              "must be in [0, 1)");
+}
+
+TriMesh PressedEllipsoid(const Eigen::Vector3d& semi_axes_m, double centre_z_m, int rings,
+                         int segments) {
+  if (rings < 3 || segments < 3 || (semi_axes_m.array() <= 0).any()) {
+    throw InvalidArgument(fmt::format("PressedEllipsoid: needs rings, segments >= 3 and positive "
+                                      "semi-axes, got {} x {}",
+                                      rings, segments));
+  }
+  VertexMatrix v((rings - 1) * segments + 2, 3);
+  auto at = [&](double theta, double phi) {
+    return Eigen::RowVector3d(semi_axes_m.x() * std::sin(theta) * std::cos(phi),
+                              semi_axes_m.y() * std::sin(theta) * std::sin(phi),
+                              std::max(centre_z_m + semi_axes_m.z() * std::cos(theta), 0.0));
+  };
+  v.row(0) = at(0.0, 0.0);
+  v.row(1) = at(M_PI, 0.0);
+  auto ring = [&](int r, int s) { return 2 + (r - 1) * segments + (s % segments); };
+  for (int r = 1; r < rings; ++r)
+    for (int s = 0; s < segments; ++s) v.row(ring(r, s)) = at(M_PI * r / rings, 2 * M_PI * s / segments);
+  FaceMatrix f(2 * segments * (rings - 1), 3);
+  int n = 0;
+  for (int s = 0; s < segments; ++s) {
+    f.row(n++) = Eigen::RowVector3i(0, ring(1, s), ring(1, s + 1));
+    f.row(n++) = Eigen::RowVector3i(1, ring(rings - 1, s + 1), ring(rings - 1, s));
+  }
+  for (int r = 1; r + 1 < rings; ++r) {
+    for (int s = 0; s < segments; ++s) {
+      f.row(n++) = Eigen::RowVector3i(ring(r, s), ring(r + 1, s), ring(r + 1, s + 1));
+      f.row(n++) = Eigen::RowVector3i(ring(r, s), ring(r + 1, s + 1), ring(r, s + 1));
+    }
+  }
+  return MeshFromArrays(v, f);
 }
 
 std::vector<DepthMap> SyntheticDepthMaps(const Rig& rig, const MeshDistanceQuery& truth,

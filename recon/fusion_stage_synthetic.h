@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "calib/rig.h"
+#include "core/mesh.h"
 #include "recon/depth_map.h"
 #include "recon/mesh_distance.h"
 
@@ -22,6 +23,13 @@ struct SyntheticDepthOptions {
   uint64_t seed = 1;             // noise
   void Check() const;
 };
+
+// A closed test surface: the ellipsoid with these semi-axes centred at (0, 0, centre_z), every
+// vertex below the glass moved onto it, so it has a flat contact patch at z = 0 like a pressed
+// sole (a foot-sized proxy is semi-axes (0.13, 0.05, 0.045) at centre_z 0.035). A UV mesh of
+// `rings` x `segments` quads.
+TriMesh PressedEllipsoid(const Eigen::Vector3d& semi_axes_m, double centre_z_m, int rings = 160,
+                         int segments = 320);
 
 // One DepthMap per pod (its first camera in rig order); cameras without a pod are skipped.
 // Throws InvalidArgument for bad options or a camera below the glass in a rig without a plate.

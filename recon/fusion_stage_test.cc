@@ -17,41 +17,9 @@ namespace {
 constexpr double kRadius = 0.04;
 constexpr double kCentreZ = 0.03;  // the sphere is cut by the glass: a contact disc of 26.5 mm
 
-// A UV sphere with every vertex below the glass moved onto it: the truth of a pressed ball.
-TriMesh PressedSphere(int rings = 160, int segments = 320) {
-  VertexMatrix v((rings - 1) * segments + 2, 3);
-  v.row(0) = Eigen::RowVector3d(0, 0, kCentreZ + kRadius);
-  v.row(1) = Eigen::RowVector3d(0, 0, std::max(kCentreZ - kRadius, 0.0));
-  for (int r = 1; r < rings; ++r) {
-    const double theta = M_PI * r / rings;
-    for (int s = 0; s < segments; ++s) {
-      const double phi = 2 * M_PI * s / segments;
-      const Eigen::RowVector3d p(kRadius * std::sin(theta) * std::cos(phi),
-                                 kRadius * std::sin(theta) * std::sin(phi),
-                                 kCentreZ + kRadius * std::cos(theta));
-      v.row(2 + (r - 1) * segments + s) = p;
-      v(2 + (r - 1) * segments + s, 2) = std::max(p.z(), 0.0);
-    }
-  }
-  auto ring = [&](int r, int s) { return 2 + (r - 1) * segments + (s % segments); };
-  FaceMatrix f(2 * segments * (rings - 1), 3);
-  int n = 0;
-  for (int s = 0; s < segments; ++s) {
-    f.row(n++) = Eigen::RowVector3i(0, ring(1, s), ring(1, s + 1));
-    f.row(n++) = Eigen::RowVector3i(1, ring(rings - 1, s + 1), ring(rings - 1, s));
-  }
-  for (int r = 1; r + 1 < rings; ++r) {
-    for (int s = 0; s < segments; ++s) {
-      f.row(n++) = Eigen::RowVector3i(ring(r, s), ring(r + 1, s), ring(r + 1, s + 1));
-      f.row(n++) = Eigen::RowVector3i(ring(r, s), ring(r + 1, s + 1), ring(r, s + 1));
-    }
-  }
-  return MeshFromArrays(v, f);
-}
-
 struct Scene {
   Rig rig = MakeExampleLabRig();
-  TriMesh truth = PressedSphere();
+  TriMesh truth = PressedEllipsoid(Eigen::Vector3d::Constant(kRadius), kCentreZ);
   std::vector<DepthMap> depth;
   Scene() {
     const MeshDistanceQuery query(truth);

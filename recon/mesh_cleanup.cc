@@ -1,7 +1,7 @@
 #include "recon/mesh_cleanup.h"
 
 #include <OpenMesh/Core/System/omstream.hh>
-#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/McDecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <fmt/format.h>
@@ -104,7 +104,9 @@ size_t FillSmallHoles(TriMesh& mesh, size_t max_edges) {
 void Decimate(TriMesh& mesh, const MeshCleanupOptions& options) {
   if (options.target_faces == 0 || mesh.n_faces() <= options.target_faces) return;
   mesh.update_face_normals();
-  OpenMesh::Decimater::DecimaterT<TriMesh> decimater(mesh);
+  // Multiple-choice decimation (Wu & Kobbelt, Eurographics 2002): the best of a few random
+  // collapses each step instead of a global heap; an order of magnitude faster at equal quality.
+  OpenMesh::Decimater::McDecimaterT<TriMesh> decimater(mesh);
   OpenMesh::Decimater::ModQuadricT<TriMesh>::Handle quadric;
   OpenMesh::Decimater::ModNormalFlippingT<TriMesh>::Handle flipping;
   decimater.add(quadric);
@@ -112,6 +114,7 @@ void Decimate(TriMesh& mesh, const MeshCleanupOptions& options) {
   decimater.module(quadric).unset_max_err();
   decimater.module(flipping).set_max_normal_deviation(options.max_normal_flip_deg);
   decimater.initialize();
+  decimater.set_samples(8);
   decimater.decimate_to_faces(0, options.target_faces);
   mesh.garbage_collection();
 }
@@ -128,9 +131,9 @@ void MeshCleanupOptions::Check() const {
 std::string MeshCleanupSummary::BriefReport() const {
   return fmt::format(
       "cleanup: {} -> {} faces ({} components, {} faces dropped, {} holes filled, {} boundary "
-      "loops left, {} vertices clamped to the glass) in {:.3f} s",
+      "loops left, {} vertices clamped to the glass) in {:.3f} s (decimation {:.3f} s)",
       input_faces, output_faces, components, removed_faces, holes_filled, boundary_loops,
-      clamped_vertices, seconds);
+      clamped_vertices, seconds, decimate_seconds);
 }
 
 CleanedMesh CleanupMesh(TriMesh mesh, const MeshCleanupOptions& options) {
@@ -142,7 +145,10 @@ CleanedMesh CleanupMesh(TriMesh mesh, const MeshCleanupOptions& options) {
   s.input_faces = mesh.n_faces();
   if (options.keep_largest_component) s.removed_faces = KeepLargestComponent(mesh, s.components);
   if (options.max_hole_edges > 0) s.holes_filled = FillSmallHoles(mesh, options.max_hole_edges);
+  const auto t_decimate = std::chrono::steady_clock::now();
   Decimate(mesh, options);
+  s.decimate_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_decimate).count();
   if (options.clamp_to_glass) {
     for (const auto v : mesh.vertices()) {
       auto p = mesh.point(v);

@@ -31,6 +31,7 @@ struct MeshCleanupSummary {
   size_t clamped_vertices = 0;   // moved up onto the glass top
   size_t output_vertices = 0;
   size_t output_faces = 0;
+  double decimate_seconds = 0.0;  // of `seconds`
   double seconds = 0.0;
   std::string BriefReport() const;
 };
