@@ -7,6 +7,7 @@
 //   DIR/images/<camera>.png    every camera's 8-bit frame
 //   DIR/masks/<camera>.png     foreground masks (ground truth)
 //   DIR/contact-sheet.png      all views on one page
+//   DIR/deformation-heatmap.png  the contact deformation on the sole, seen from below
 //   DIR/truth/                 ground truth (docs/formats.md, "Simulator ground truth")
 //
 // `footscan sim record SCENE -o SESSION [--frames N] [--samples-per-axis N] [--seed N]
@@ -14,19 +15,28 @@
 // Renders a scene file (docs/formats.md, "Simulated sessions and scene files") through the sim
 // camera backend and the capture recorder into a normal session, with SESSION/truth/ beside it
 // (sim/sim_record.h). Stops early on SIGINT (the session is still finalized).
+//
+// `footscan sim serve SCENE [--first-address 127.0.0.2] [--capture-config FILE] [--no-loop]`
+// Renders the scene, then hosts every camera as an Aravis fake GigE Vision camera on its own
+// loopback address (sim/sim_serve.h) until SIGINT; --capture-config writes a capture
+// configuration (and the rig beside it) that records them with `footscan capture`.
 #include <fmt/format.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <thread>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/image.h"
+#include "calib/rig_io.h"
 #include "core/json_io.h"
 #include "sim/contact_deformation.h"
+#include "sim/deformation_heatmap.h"
 #include "sim/ground_truth.h"
 #include "sim/motions.h"
 #include "sim/render.h"
@@ -34,6 +44,7 @@
 #include "sim/rig_layouts.h"
 #include "sim/sim_record.h"
 #include "sim/sim_scene_file.h"
+#include "sim/sim_serve.h"
 #include "sim/subjects.h"
 #include "tools/command_registry.h"
 
@@ -91,6 +102,10 @@ void RenderOneFrameset(const RenderArguments& args, const GlobalOptions& global)
     WriteImage(out / "masks" / (camera.camera_name + ".png"), camera.mask);
   }
   WriteImage(out / "contact-sheet.png", MakeContactSheet(render));
+  WriteImage(out / "deformation-heatmap.png",
+             MakeDeformationHeatmap(foot.fine_rigid, foot.deformation.fine_vertices,
+                                    subject.subdivision->fine_faces, foot.deformation.fine_contact)
+                 .image);
   GroundTruth truth;
   truth.rig = layout.rig;
   truth.subject = MakeTruthSubject(subject);
@@ -117,7 +132,7 @@ void RenderOneFrameset(const RenderArguments& args, const GlobalOptions& global)
     std::cout << fmt::format(
         "rendered {} ({} of {}, t = {:.2f} s): {}\n  {} model vertices on the glass, contact "
         "area {:.1f} cm2, deepest deformation {:.1f} mm\n  wrote {}/images, masks, "
-        "contact-sheet.png, truth/\n",
+        "contact-sheet.png, deformation-heatmap.png, truth/\n",
         subject.name, args.motion, layout.rig.name, args.time_s, render.summary.BriefReport(),
         contact, 1e4 * foot.deformation.contact_area_m2, max_displacement_mm, args.output);
   }
@@ -196,6 +211,62 @@ void RecordScene(const RecordArguments& args, const GlobalOptions& global) {
   }
 }
 
+struct ServeArguments {
+  SceneArguments scene;
+  std::string first_address = "127.0.0.2";
+  std::string capture_config;
+  bool no_loop = false;
+};
+
+// Writes FILE (capture configuration) and FILE's stem + "-rig.json" beside it.
+void WriteServedCaptureConfig(const SimServer& server, const std::filesystem::path& file) {
+  const std::filesystem::path rig_file =
+      file.parent_path() / (file.stem().string() + "-rig.json");
+  WriteRigFile(rig_file, server.rig());
+  nlohmann::json config = server.CaptureConfigJson(
+      "session", std::min(5.0, server.rig().trigger.frame_rate_hz), 0);
+  config["rig"] = rig_file.filename().string();
+  config["duration_s"] = 10.0;
+  WriteJsonFileAtomic(file, config);
+}
+
+void ServeScene(const ServeArguments& args, const GlobalOptions& global) {
+  const SimScene scene = LoadScene(args.scene);
+  SimServeOptions options;
+  options.first_address = args.first_address;
+  options.loop = !args.no_loop;
+  options.progress = global.quiet ? ProgressReporter::Mode::kNever : ProgressReporter::Mode::kAuto;
+  const SimServer server(scene, options);
+  if (!args.capture_config.empty()) WriteServedCaptureConfig(server, args.capture_config);
+  nlohmann::json cameras = nlohmann::json::array();
+  std::string table;
+  for (const ServedCamera& c : server.cameras()) {
+    cameras.push_back({{"name", c.name}, {"id", c.camera_id}, {"uri", c.uri},
+                       {"serial", c.serial}, {"width", c.width}, {"height", c.height}});
+    table += fmt::format("  {:<16} id {:<3} {:<20} serial {:<10} {}x{}\n", c.name, c.camera_id,
+                         c.uri, c.serial, c.width, c.height);
+  }
+  if (global.json) {
+    std::cout << nlohmann::json{{"scene", scene.name}, {"framesets", server.num_framesets()},
+                                {"cameras", cameras}}.dump(2)
+              << std::endl;
+  } else {
+    std::cout << fmt::format("serving scene \"{}\" ({} framesets{}) as GigE Vision cameras; "
+                             "Ctrl-C stops\n{}", scene.name, server.num_framesets(),
+                             options.loop ? ", looping" : "", table)
+              << std::flush;
+  }
+  g_sim_stop.store(false);
+  auto previous_int = std::signal(SIGINT, OnSimStopSignal);
+  auto previous_term = std::signal(SIGTERM, OnSimStopSignal);
+  while (!g_sim_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
+  uint64_t served = 0;
+  for (size_t i = 0; i < server.cameras().size(); ++i) served += server.frames_served(i);
+  if (!global.json) std::cout << fmt::format("stopped; {} frames served\n", served);
+}
+
 void SetupSim(CLI::App& app, const GlobalOptions& global) {
   CLI::App* sim = app.add_subcommand("sim", "The simulated rig: render frames with ground truth");
   sim->require_subcommand(1);
@@ -224,6 +295,18 @@ void SetupSim(CLI::App& app, const GlobalOptions& global) {
   record->add_option("-o,--output", record_args->output, "Session folder to create")->required();
   record->add_flag("--no-masks", record_args->no_masks, "Do not write the truth masks");
   record->callback([record_args, &global] { RecordScene(*record_args, global); });
+
+  auto serve_args = std::make_shared<ServeArguments>();
+  CLI::App* serve = sim->add_subcommand(
+      "serve", "Render a scene file and serve its cameras as GigE Vision cameras (Aravis fake "
+               "cameras, one loopback address each) until Ctrl-C");
+  AddSceneOptions(serve, serve_args->scene);
+  serve->add_option("--first-address", serve_args->first_address,
+                    "IPv4 address of the first camera; the others follow");
+  serve->add_option("--capture-config", serve_args->capture_config,
+                    "Write a capture configuration recording the served cameras (and its rig)");
+  serve->add_flag("--no-loop", serve_args->no_loop, "Black frames after the last frameset");
+  serve->callback([serve_args, &global] { ServeScene(*serve_args, global); });
 }
 
 const bool kRegistered = RegisterCommand("sim", &SetupSim);
