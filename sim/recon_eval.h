@@ -1,0 +1,98 @@
+// Evaluation of reconstructed meshes against the simulator's ground truth (issue 8's targets):
+//
+//   accuracy      distance from the scan to the true surface: area-uniform samples of the
+//                 scan, their distance to the true (deformed, fine) mesh; median, 95th
+//                 percentile, mean, in millimetres.
+//   completeness  share of the true surface within `completeness_threshold_m` (1 mm) of the
+//                 scan: area-uniform samples of the true mesh, their distance to the scan,
+//                 overall and on the sole.
+//   sole          the true surface facing down (outward normal n_z <= sole_max_normal_z) and
+//                 below sole_max_height_m (20 mm): the plantar surface the cameras under the
+//                 glass see, toes included, the sides of the foot not.
+//   contact       where the true foot touches the glass (the truth's fine contact labels), the
+//                 height of the scan there: at every true contact vertex (x, y, 0) a ray cast
+//                 up from below the glass finds the scan's lowest surface (where it finds none,
+//                 the scan point closest to the vertex); median, 95th percentile and max of |z|
+//                 and the mean signed z, mm. Distances are exact (recon/mesh_distance.h).
+// Statistics over several frames pool the samples of all frames (so frames weigh by area).
+// docs/reconstruction.md describes the definitions and the measured figures.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/types.h"
+#include "sim/ground_truth.h"
+
+namespace footscan {
+
+struct ReconEvalOptions {
+  double sample_spacing_m = 0.0005;         // surface sampling: one sample per spacing^2, > 0
+  double completeness_threshold_m = 0.001;  // a true sample is covered within this, > 0
+  double sole_max_height_m = 0.020;         // sole: below this height, metres, > 0
+  double sole_max_normal_z = -0.5;          // sole: outward normal z at most this, [-1, 0]
+  uint64_t seed = 1;                        // sample positions (deterministic)
+
+  void Check() const;  // throws InvalidArgument naming the field
+};
+
+// Distances of the samples of one frame (metres), kept so frames can be pooled.
+struct FrameEvalSamples {
+  double completeness_threshold_m = 0.001;  // from the options it was evaluated with
+  std::vector<double> scan_to_truth;       // one per scan sample
+  std::vector<double> truth_to_scan;       // one per true-surface sample
+  std::vector<double> sole_truth_to_scan;  // the sole's subset
+  std::vector<double> contact_height;      // signed z of the scan at each true contact vertex
+};
+
+// Statistics of one frame or of several pooled.
+struct ReconEvalStats {
+  size_t num_scan_samples = 0;
+  size_t num_truth_samples = 0;
+  size_t num_sole_samples = 0;
+  size_t num_contact_vertices = 0;
+  double accuracy_median_mm = 0.0;
+  double accuracy_p95_mm = 0.0;
+  double accuracy_mean_mm = 0.0;
+  double completeness = 0.0;       // fraction in [0, 1]
+  double completeness_sole = 0.0;  // fraction in [0, 1]
+  double contact_height_median_mm = 0.0;  // of |z|
+  double contact_height_p95_mm = 0.0;     // of |z|
+  double contact_height_max_mm = 0.0;     // of |z|
+  double contact_height_mean_mm = 0.0;    // signed: > 0 above the glass
+
+  static ReconEvalStats From(const std::vector<const FrameEvalSamples*>& frames);
+  nlohmann::json ToJson() const;
+};
+
+// Evaluates one scan (world frame, metres) against a frameset's truth.
+FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
+                              const ReconEvalOptions& options = {});
+
+struct FrameEval {
+  frameset_id_t frameset = 0;
+  ReconEvalStats stats;
+};
+
+struct ReconEval {
+  std::vector<FrameEval> frames;  // every reconstructed frame with a truth
+  ReconEvalStats overall;         // all frames pooled
+  size_t num_failed_frames = 0;   // frames the reconstruction recorded as failed
+  std::vector<frameset_id_t> frames_without_truth;
+
+  nlohmann::json ToJson() const;
+  std::string Report() const;  // a table for people, millimetres and percent
+};
+
+// Evaluates a reconstruction output folder (docs/formats.md, "Reconstruction output") against
+// a simulator truth folder: every frame whose summary says "ok". Throws NotFound when the
+// folder has no frame summaries, ParseError for malformed files.
+ReconEval EvaluateReconOutput(const std::filesystem::path& recon_dir,
+                              const std::filesystem::path& truth_dir,
+                              const ReconEvalOptions& options = {});
+
+}  // namespace footscan
