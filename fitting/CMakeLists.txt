@@ -1,4 +1,5 @@
-footscan_add_library(NAME fitting DEPS footscan::recon Ceres::ceres PkgConfig::LIBZIP)
+footscan_add_library(NAME fitting DEPS footscan::recon Ceres::ceres PkgConfig::LIBZIP
+                     TEST_DEPS footscan::sim)
 
 # The converter test runs Debian's python3 (with python3-numpy), not a python3 found first on
 # PATH (pyenv and virtualenvs usually lack numpy).

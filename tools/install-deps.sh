@@ -14,6 +14,8 @@ packages=(
   libopenmesh-dev libzip-dev zlib1g-dev
   # calib / recon
   libopencv-dev libopencv-contrib-dev libceres-dev libembree-dev colmap opencv-doc
+  # fitting (header-only KD-tree)
+  libnanoflann-dev
   # drivers
   libaravis-dev aravis-tools libusb-1.0-0-dev libumockdev-dev umockdev libglib2.0-dev
   # tests and benchmarks
