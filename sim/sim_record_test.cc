@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
+#include "calib/detect.h"
 #include "capture/session_reader.h"
 #include "capture/session_tools.h"
 #include "core/error.h"
@@ -141,6 +143,102 @@ TEST(SimRecord, CalibrationSceneRecordsBoardsAndTheirTruePoses) {
   }
   EXPECT_TRUE(below_sees_back);
   std::filesystem::remove_all(session.parent_path());
+}
+
+// The rendered calibration frames are what calibration needs: every full-board sighting of the
+// truth is detected (calib/detect.h) in the recorded frame, the face right, and its corners
+// lie where the true rig projects the true board pose (through the glass for the camera below).
+TEST(SimRecord, CalibrationBoardsAreDetectedWhereTheTruthProjectsThem) {
+  nlohmann::json doc = ReadJsonFile(SceneFile("calibration.json"));
+  doc["rig"] = {{"width", 640}, {"height", 512}, {"cameras", {3, 10}}};
+  doc["calibration"]["moving_poses"] = 2;
+  const SimScene scene = ParseSimScene(doc, "calibration.json");
+  const std::filesystem::path session = TempDir("detect") / "session";
+  RecordSimSession(scene, session);
+  const GroundTruth truth = ReadGroundTruth(session / "truth");
+  Expected<SessionReader> reader = SessionReader::Open(session);
+  ASSERT_TRUE(reader) << reader.status().ToString();
+  ASSERT_TRUE(truth.calibration);
+  ASSERT_GE(truth.calibration->sightings.size(), 3u);
+  // Detection noise at 640 x 512 (squares of 10-20 px, oblique views) is a few tenths of a
+  // pixel per corner; a bias of the rendering would show in every corner of a sighting.
+  double worst_px = 0.0, worst_bias_px = 0.0, sum_squared = 0.0;
+  int num_corners = 0;
+  for (const BoardSighting& sighting : truth.calibration->sightings) {
+    const CalibBoardPose& pose = truth.calibration->poses[static_cast<size_t>(sighting.frameset)];
+    const BoardDefinition* board = nullptr;
+    for (const BoardDefinition& b : truth.calibration->boards) {
+      if (b.id == pose.board_id) board = &b;
+    }
+    ASSERT_NE(board, nullptr);
+    Expected<Frameset> set = reader->ReadFrameset(static_cast<size_t>(sighting.frameset));
+    ASSERT_TRUE(set) << set.status().ToString();
+    const size_t slot = sighting.camera == truth.rig.cameras[0].id ? 0 : 1;
+    const ImageDetection found = DetectBoard(ToCvMat(set->frames[slot]->image.view()), *board);
+    const BoardDetection* face = nullptr;
+    for (const BoardDetection& d : found.faces) {
+      if (d.face == sighting.face) face = &d;
+    }
+    ASSERT_NE(face, nullptr) << "frameset " << sighting.frameset << " camera " << sighting.camera;
+    EXPECT_GE(face->size(), static_cast<size_t>(board->NumCorners() / 2));
+    const std::vector<Eigen::Vector3d> corners = BoardCornerPositions(*board, sighting.face);
+    // Per sighting, the mean offset (a rendering or model bias) and every corner's error.
+    Eigen::Vector2d mean_error = Eigen::Vector2d::Zero();
+    for (size_t i = 0; i < face->size(); ++i) {
+      const ProjectionResult projected = truth.rig.Project(
+          sighting.camera, pose.world_from_board * corners[static_cast<size_t>(face->corner_ids[i])]);
+      ASSERT_TRUE(projected.ok());
+      const Eigen::Vector2d error = face->pixels[i] - projected.pixel;
+      mean_error += error / static_cast<double>(face->size());
+      sum_squared += error.squaredNorm();
+      ++num_corners;
+      worst_px = std::max(worst_px, error.norm());
+    }
+    worst_bias_px = std::max(worst_bias_px, mean_error.norm());
+  }
+  const double rms_px = std::sqrt(sum_squared / std::max(1, num_corners));
+  RecordProperty("corner_rms_px", std::to_string(rms_px));
+  RecordProperty("worst_sighting_bias_px", std::to_string(worst_bias_px));
+  RecordProperty("worst_corner_error_px", std::to_string(worst_px));
+  EXPECT_LT(worst_bias_px, 0.15);
+  EXPECT_LT(rms_px, 0.4);
+  EXPECT_LT(worst_px, 2.0);
+  std::filesystem::remove_all(session.parent_path());
+}
+
+// Truth folders of version 1 (before kind, masks and calibration) still read, as kind foot.
+TEST(SimRecord, TruthVersion1StillReads) {
+  const SimScene scene = ReadSimSceneFile(SceneFile("test-small.json"));
+  const SimSceneRenderer renderer(scene);
+  GroundTruth truth = renderer.TruthHeader();
+  std::optional<TruthFrameset> frameset;
+  (void)renderer.MakeScene(0, &frameset);
+  truth.framesets.push_back(*frameset);
+  const std::filesystem::path dir = TempDir("v1");
+  WriteGroundTruth(dir, truth);
+  nlohmann::json index = ReadJsonFile(dir / "truth.json");
+  EXPECT_EQ(index["version"], 2);
+  index["version"] = 1;
+  index.erase("kind");
+  WriteJsonFileAtomic(dir / "truth.json", index);
+  const GroundTruth back = ReadGroundTruth(dir);
+  EXPECT_EQ(back.kind, "foot");
+  EXPECT_TRUE(back.masks.empty());
+  EXPECT_FALSE(back.calibration);
+  ASSERT_EQ(back.framesets.size(), 1u);
+  EXPECT_EQ(back.framesets[0].model_contact, frameset->model_contact);
+  EXPECT_THROW(TruthMaskPath(dir, back, 0, "above-0-a"), FailedPrecondition);
+  // A calibration truth without its calibration file is named as such.
+  index["version"] = 2;
+  index["kind"] = "calibration";
+  WriteJsonFileAtomic(dir / "truth.json", index);
+  try {
+    ReadGroundTruth(dir);
+    ADD_FAILURE();
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("/calibration"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SimSceneFile, BadFieldsAreNamed) {
