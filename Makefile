@@ -2,9 +2,9 @@
 #   make demo    install missing Debian packages, configure, build, run the main job (simulated rig)
 #   make test    install, build, prepare the test environment, run every test
 # Others: make build | deps | asan | tsan | fuzz | bench | format | clean
-#   make asan    every test under AddressSanitizer + UndefinedBehaviorSanitizer (build/asan)
+#   make asan    every test under AddressSanitizer + UndefinedBehaviorSanitizer (build/asan, clang)
 #   make tsan    the capture tests (recorder, sessions) under ThreadSanitizer (build/tsan)
-#   make fuzz    builds the libFuzzer targets (build/fuzz) and runs each for FUZZ_SECONDS
+#   make fuzz    builds the libFuzzer targets (build/asan) and runs each for FUZZ_SECONDS
 # CI (.ci/run) calls make test, then ci-asan, ci-tsan and ci-fuzz: the same jobs building only
 # the targets they run. docs/reliability.md describes them.
 # Build tree: build/release (Ninja, Release, -Werror). JOBS defaults to the number of cores.
@@ -35,23 +35,26 @@ test: build
 demo: build
 	tools/demo.sh $(BUILD_DIR)
 
+# The sanitizer builds compile with clang (asan, which also builds the fuzz targets) and gcc
+# (tsan) without -Werror: warnings are the release build's job.
 asan: deps
-	cmake --preset asan -DFOOTSCAN_WERROR=ON
+	cmake --preset asan
 	cmake --build build/asan -j$(JOBS)
 	tools/setup-test-env.sh
 	ctest --test-dir build/asan -j$(JOBS) --output-on-failure --timeout 1800
 
 tsan: deps
-	cmake --preset tsan -DFOOTSCAN_WERROR=ON
+	cmake --preset tsan
 	cmake --build build/tsan -j$(JOBS)
 	tools/setup-test-env.sh
 	ctest --test-dir build/tsan -L 'capture' --output-on-failure --timeout 1800
 
 FUZZ_SECONDS ?= 20
+# The fuzz preset is the asan build (build/asan): after `make asan` only the run is left.
 fuzz: deps
 	cmake --preset fuzz
-	cmake --build build/fuzz -j$(JOBS) --target fuzzers
-	FUZZ_SECONDS=$(FUZZ_SECONDS) tools/ci/run-fuzzers.sh build/fuzz
+	cmake --build build/asan -j$(JOBS) --target fuzzers
+	FUZZ_SECONDS=$(FUZZ_SECONDS) tools/ci/run-fuzzers.sh build/asan
 
 # CI variants: build only what runs. The test executables of a label are the ctest names
 # with '/' replaced by '_' (cmake/FootscanHelpers.cmake).
@@ -59,7 +62,7 @@ TSAN_LABEL ?= capture
 ci-asan: asan
 
 ci-tsan: deps
-	cmake --preset tsan -DFOOTSCAN_WERROR=ON
+	cmake --preset tsan
 	cmake --build build/tsan -j$(JOBS) --target \
 	    $$(ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
 	tools/setup-test-env.sh

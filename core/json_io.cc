@@ -91,9 +91,18 @@ void JsonReader::ExpectOnlyKeys(std::initializer_list<const char*> known) const 
   }
 }
 
+// At most about 40 bytes: a container is described by its size (dumping it whole would cost
+// its full size, and recursion as deep as its nesting, to keep 40 characters), and a long
+// value is cut on a UTF-8 character boundary so the message stays valid UTF-8.
 std::string JsonReader::Describe(const nlohmann::json& value) {
-  std::string text = value.dump();
-  if (text.size() > 40) text = text.substr(0, 37) + "...";
+  if (value.is_array()) return fmt::format("array of size {}", value.size());
+  if (value.is_object()) return fmt::format("object of size {}", value.size());
+  std::string text = value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  if (text.size() > 40) {
+    size_t cut = 37;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+    text = text.substr(0, cut) + "...";
+  }
   return std::string(value.type_name()) + " " + text;
 }
 

@@ -12,8 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.h"
@@ -82,9 +84,18 @@ T JsonReader::As() const {
         throw nlohmann::json::type_error::create(302, "", nullptr);
       }
       if constexpr (std::is_unsigned_v<T>) {
-        if (value_->is_number_integer() && value_->get<long long>() < 0) {
+        if (!value_->is_number_unsigned() && value_->get<long long>() < 0) {
           Fail("", "expected a non-negative integer, got " + Describe(*value_));
         }
+      }
+      // A value that does not fit T would silently wrap (4294967297 read as camera id 1).
+      const bool fits = value_->is_number_unsigned()
+                            ? std::in_range<T>(value_->template get<unsigned long long>())
+                            : std::in_range<T>(value_->template get<long long>());
+      if (!fits) {
+        Fail("", "expected an integer in " + std::to_string(std::numeric_limits<T>::min()) +
+                     ".." + std::to_string(std::numeric_limits<T>::max()) + ", got " +
+                     Describe(*value_));
       }
     }
     return value_->get<T>();

@@ -68,6 +68,44 @@ TEST_F(JsonIoTest, IntegersAndUnsignedAreChecked) {
             "x.json: /id: expected a non-negative integer, got number -3");
 }
 
+// Values outside the target type are errors, not silently wrapped (found by fuzz/json_fuzz).
+TEST_F(JsonIoTest, IntegersOutsideTheTypeAreRejected) {
+  const nlohmann::json doc = nlohmann::json::parse(
+      R"({"id": 4294967297, "big": 18446744073709551615, "low": -2147483649, "ok": 4294967295})");
+  const JsonReader root(doc, "x.json");
+  EXPECT_EQ(root.Get<uint32_t>("ok"), 4294967295u);
+  EXPECT_EQ(root.Get<uint64_t>("big"), 18446744073709551615ull);
+  EXPECT_EQ(root.Get<int64_t>("low"), -2147483649ll);
+  EXPECT_EQ(ErrorOf([&] { root.Get<uint32_t>("id"); }),
+            "x.json: /id: expected an integer in 0..4294967295, got number 4294967297");
+  EXPECT_EQ(ErrorOf([&] { root.Get<int>("low"); }),
+            "x.json: /low: expected an integer in -2147483648..2147483647, got number "
+            "-2147483649");
+  EXPECT_EQ(ErrorOf([&] { root.Get<int64_t>("big"); }),
+            "x.json: /big: expected an integer in -9223372036854775808..9223372036854775807, got "
+            "number 18446744073709551615");
+  EXPECT_EQ(ErrorOf([&] { root.GetOr<uint16_t>("ok", 1); }),
+            "x.json: /ok: expected an integer in 0..65535, got number 4294967295");
+}
+
+// A bad value is described in a few bytes: deep or big containers by their size (dumping
+// 100000 nested arrays recursed until the stack overflowed), long strings cut on a UTF-8
+// character boundary so the message itself stays valid UTF-8.
+TEST_F(JsonIoTest, BadValuesAreDescribedBrieflyAndInValidUtf8) {
+  const size_t depth = 100000;
+  const auto path = Write("deep.json", "{\"x\": " + std::string(depth, '[') + std::string(depth, ']') +
+                                           ", \"s\": \"" + std::string(35, 'a') + "\u00e9\u00e9\u00e9\"}");
+  const nlohmann::json doc = ReadJsonFile(path);
+  const JsonReader root(doc, "deep.json");
+  EXPECT_EQ(ErrorOf([&] { root.Get<int>("x"); }),
+            "deep.json: /x: expected an integer, got array of size 1");
+  EXPECT_EQ(ErrorOf([&] { root.Object("x"); }),
+            "deep.json: /x: expected an object, got array of size 1");
+  const std::string message = ErrorOf([&] { root.Get<double>("s"); });
+  EXPECT_TRUE(message.ends_with("got string \"" + std::string(35, 'a') + "...")) << message;
+  EXPECT_NO_THROW((void)nlohmann::json(message).dump()) << "message is not valid UTF-8";
+}
+
 TEST_F(JsonIoTest, NumbersChecksLength) {
   const nlohmann::json doc = nlohmann::json::parse(R"({"t": [1, 2]})");
   const JsonReader root(doc, "x.json");

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/mesh_file_check.h"
 
 namespace footscan {
 
@@ -30,6 +31,13 @@ void CheckExtension(const std::filesystem::path& path) {
 TriMesh ReadMesh(const std::filesystem::path& path) {
   CheckExtension(path);
   if (!std::filesystem::exists(path)) throw IoError("cannot open mesh " + path.string() + ": no such file");
+  // OpenMesh trusts the file's structure; check what it would trust first (mesh_file_check.h).
+  const std::string ext = Extension(path);
+  if (ext == ".ply" || ext == ".obj") {
+    const std::string contents = ReadFileToString(path);
+    if (ext == ".ply") CheckPlyHeader(contents, path.string());
+    else CheckObjIndices(contents, path.string());
+  }
   TriMesh mesh;
   OpenMesh::IO::Options options;
   options += OpenMesh::IO::Options::VertexNormal;

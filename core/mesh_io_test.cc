@@ -86,5 +86,52 @@ TEST(MeshIo, ErrorsNameTheFile) {
   std::filesystem::remove(garbage);
 }
 
+// Inputs found by fuzz/mesh_ply_fuzz and fuzz/mesh_obj_fuzz (fuzz/corpus/ keeps them): OpenMesh
+// looped forever on the first and read out of bounds on the OBJ ones; each is now a ParseError
+// naming the file and the line.
+TEST(MeshIo, MalformedFilesFoundByFuzzingAreParseErrors) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("footscan_mesh_fuzzed_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string tetra_vertices = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
+  const std::string ply_head = "ply\nformat ascii 1.0\n";
+  const std::string ply_vertex = "property float x\nproperty float y\nproperty float z\n";
+  struct Case {
+    std::string name, contents, expected;
+  };
+  const Case cases[] = {
+      {"count.ply", ply_head + "element vertex rp\n" + ply_vertex + "end_header\n0 0 0\n",
+       "line 3 (byte offset 21): expected 'element <name> <count>' with a non-negative integer"},
+      {"huge.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\n" + ply_vertex +
+           "end_header\n" + std::string(24, '\0'),
+       "element vertex declares 1000000000 records of at least 12 bytes, but the file has 24"},
+      {"keyword.ply", ply_head + "element vertex 1\npropmrty float x\nend_header\n0\n",
+       "line 4 (byte offset 38): unknown header line 'propmrty float x'"},
+      {"header.ply", ply_head + "element vertex 1\n" + ply_vertex, "no end_header line"},
+      {"zero.obj", tetra_vertices + "vn 0 0 1\nf 1 3 2\nf 0//1 2//1 4//1\n",
+       "line 7 (byte offset 49): face vertex index '0' must be a non-zero integer"},
+      {"past.obj", tetra_vertices + "f 1 2 5\n", "face vertex index '5'"},
+      {"normal.obj", tetra_vertices + "vn 0 0 1\nf 1//1 2//2 3//1\n", "face normal index '2'"},
+      {"back.obj", tetra_vertices + "f -1 -2 -5\n", "face vertex index '-5'"},
+  };
+  for (const Case& c : cases) {
+    const auto path = dir / c.name;
+    std::ofstream(path, std::ios::binary) << c.contents;
+    try {
+      ReadMesh(path);
+      ADD_FAILURE() << c.name << ": expected a ParseError";
+    } catch (const ParseError& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+      EXPECT_NE(message.find(c.expected), std::string::npos) << c.name << ": " << message;
+    }
+  }
+  // Relative (negative) OBJ indices are valid and still read.
+  std::ofstream(dir / "relative.obj") << tetra_vertices << "f -4 -2 -3\nf 1 2 4\n";
+  EXPECT_EQ(ReadMesh(dir / "relative.obj").n_faces(), 2u);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace footscan

@@ -18,6 +18,11 @@ namespace {
 
 // Deflate cannot expand data by more than about 1032:1; a member claiming more is corrupt.
 constexpr uint64_t kMaxDeflateRatio = 1100;
+// The largest member read (a full-body SUPR posedirs in float64 is about 0.5 GiB).
+constexpr uint64_t kMaxMemberBytes = 8ull << 30;
+// Member data is read in chunks of this size, so memory follows the bytes libzip really
+// inflates rather than the size the zip directory claims.
+constexpr uint64_t kReadChunkBytes = 16ull << 20;
 
 std::string ZipErrorString(int code) {
   zip_error_t error;
@@ -87,6 +92,12 @@ NpyArray NpzReader::Read(const std::string& key) const {
   }
   // The sizes in the zip directory are untrusted too: bound them by the file's size.
   const bool stored = (stat.valid & ZIP_STAT_COMP_METHOD) && stat.comp_method == ZIP_CM_STORE;
+  if (stat.size > kMaxMemberBytes) {
+    throw ParseError(file, member,
+                     fmt::format("zip entry claims {} bytes, more than the {} bytes footscan "
+                                 "reads from one member: corrupt archive",
+                                 stat.size, kMaxMemberBytes));
+  }
   if (stat.comp_size > archive_->file_size ||
       stat.size > (stored ? stat.comp_size : stat.comp_size * kMaxDeflateRatio + 1024)) {
     throw ParseError(file, member,
@@ -132,9 +143,14 @@ NpyArray NpzReader::Read(const std::string& key) const {
   array.shape = header.shape;
   const int element_size = NpyDtypeSize(array.dtype);
   CheckedElementCount(header, element_size, stat.size - data_offset, data_offset, file, member);
-  // Validated: the data is exactly the rest of the member; read it in place.
-  array.data.resize(stat.size - data_offset);
-  read_exactly(array.data.data(), array.data.size(), data_offset);
+  // Validated: the data is exactly the rest of the member; read it in place, a chunk at a
+  // time (a directory entry may still lie about the inflated size).
+  const uint64_t data_size = stat.size - data_offset;
+  while (array.data.size() < data_size) {
+    const uint64_t done = array.data.size();
+    array.data.resize(done + std::min(kReadChunkBytes, data_size - done));
+    read_exactly(array.data.data() + done, array.data.size() - done, data_offset + done);
+  }
   // Reading past the end lets libzip check the CRC and reports data beyond the declared size.
   uint8_t extra;
   if (zip_fread(handle, &extra, 1) != 0) {

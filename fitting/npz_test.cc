@@ -1,5 +1,6 @@
 #include "fitting/npz.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <zip.h>
 
@@ -240,6 +241,37 @@ TEST_F(NpzTest, HugeShapeInSmallFileIsRejectedBeforeAllocating) {
     EXPECT_NE(message.find("v_template"), std::string::npos) << message;
     EXPECT_NE(message.find("byte offset 128"), std::string::npos) << message;
     EXPECT_NE(message.find("24000000000 bytes"), std::string::npos) << message;
+  }
+}
+
+// A zip directory whose inflated size lies (larger than the deflate stream really gives, but
+// within deflate's ratio and consistent with the .npy shape) is a truncation error at the
+// offset where the data ends; the reader reads in chunks, never the claimed size at once.
+TEST_F(NpzTest, InflatedSizeThatLiesIsATruncationError) {
+  const std::vector<double> half(1000, 0.25);
+  const std::vector<uint8_t> member =
+      RawNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (2000,), }", Bytes(half));
+  const fs::path path = dir_ / "liar.npz";
+  WriteRawZip(path, {{"x.npy", member}});
+  std::string bytes = ReadFileToString(path);
+  // Claim the size the shape needs, in the local header (offset 22) and the central one (24).
+  const uint32_t claimed = static_cast<uint32_t>(member.size() + 8000);
+  const size_t local = bytes.find("PK\x03\x04"), central = bytes.find("PK\x01\x02");
+  ASSERT_EQ(local, 0u);
+  ASSERT_NE(central, std::string::npos);
+  std::memcpy(bytes.data() + local + 22, &claimed, 4);
+  std::memcpy(bytes.data() + central + 24, &claimed, 4);
+  WriteFileAtomic(path, bytes);
+  const NpzReader reader(path);
+  try {
+    reader.Read("x");
+    FAIL() << "expected a ParseError";
+  } catch (const ParseError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("x.npy"), std::string::npos) << message;
+    EXPECT_NE(message.find(fmt::format("byte offset {}", member.size())), std::string::npos)
+        << message;
   }
 }
 

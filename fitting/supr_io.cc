@@ -234,6 +234,15 @@ SuprModel LoadSuprModel(const std::filesystem::path& path) {
                        fmt::format("{} names, expected one per joint ({})",
                                    model.joint_names.size(), nj));
     }
+    // What ValidateSuprModel requires of a model, so a loaded model is always a valid one.
+    for (size_t j = 0; j < model.joint_names.size(); ++j) {
+      if (model.joint_names[j].empty()) {
+        throw ParseError(file, "joint_names",
+                         fmt::format("name {} (line {}) is empty, expected one non-empty name "
+                                     "per line",
+                                     j, j + 1));
+      }
+    }
   }
   if (const auto name = text("name")) model.name = *name;
   const double worst_sum =

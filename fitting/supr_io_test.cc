@@ -238,6 +238,29 @@ TEST_F(SuprIoTest, BadContentIsNamed) {
   ExpectLoadError(Write(a, "nan.npz"), {"weights: element 10 is nan"});
 }
 
+// A loaded model always passes ValidateSuprModel: an empty joint name (two newlines in a row,
+// or a trailing one short of the count) is a load error, as the fuzz target checks.
+TEST_F(SuprIoTest, EmptyJointNamesAreRejected) {
+  const SuprModel small =
+      MakeRandomSuprModel({.num_vertices = 6, .num_joints = 3, .num_shape_coeffs = 1, .seed = 3});
+  const Arrays a = FileArrays(small);
+  for (const std::string names : {"root\n\ntoe", "root\nmid\n\n", "\nmid\ntoe"}) {
+    NpzWriter writer;
+    writer.Add("v_template", a.v_template);
+    writer.Add("shapedirs", a.shapedirs);
+    writer.Add("posedirs", a.posedirs);
+    writer.Add("weights", a.weights);
+    writer.Add("kintree_table", a.kintree_table);
+    writer.Add("J_regressor", a.j_regressor);
+    writer.Add("f", a.f);
+    writer.Add("joint_names", NpyArray::FromBytes({reinterpret_cast<const uint8_t*>(names.data()),
+                                                   names.size()}));
+    const fs::path path = dir_ / "names.npz";
+    writer.Write(path);
+    ExpectLoadError(path, {"joint_names", "is empty, expected one non-empty name per line"});
+  }
+}
+
 TEST_F(SuprIoTest, NewerFormatVersionIsRejected) {
   Arrays a = FileArrays(model_);
   NpzWriter writer;

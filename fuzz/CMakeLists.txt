@@ -1,8 +1,8 @@
 # libFuzzer targets, one per parser of outside data (docs/reliability.md). Built only with
-# -DFOOTSCAN_FUZZ=ON and clang (the `fuzz` preset): the libraries are then compiled with
+# -DFOOTSCAN_FUZZ=ON and clang (the `asan` and `fuzz` presets): the libraries are then compiled with
 # -fsanitize=fuzzer-no-link,address,undefined and each target links libFuzzer's main.
-#   cmake --preset fuzz && cmake --build build/fuzz --target fuzzers
-#   build/fuzz/fuzz/rig_fuzz fuzz/corpus/rig_fuzz -max_total_time=60
+#   cmake --preset fuzz && cmake --build build/asan --target fuzzers   (or: make fuzz)
+#   build/asan/fuzz/rig_fuzz fuzz/corpus/rig_fuzz -max_total_time=60
 # tools/ci/run-fuzzers.sh runs every target for a bounded time on its corpus (fuzz/corpus/).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "FOOTSCAN_FUZZ needs clang (libFuzzer): configure with the `fuzz` preset "
@@ -52,7 +52,7 @@ footscan_add_fuzzer(trigger_protocol_fuzz DEPS footscan::drivers)
 footscan_add_fuzzer(json_fuzz DEPS footscan::core)
 
 # Writes the seed corpora from the project's own writers (fuzz/corpus/ keeps the result):
-#   build/fuzz/fuzz/make_fuzz_seeds fuzz/corpus
+#   build/asan/fuzz/make_fuzz_seeds fuzz/corpus
 add_executable(make_fuzz_seeds make_fuzz_seeds.cc)
 target_link_libraries(make_fuzz_seeds PRIVATE footscan::calib footscan_fuzz_model_io)
 footscan_set_warnings(make_fuzz_seeds)

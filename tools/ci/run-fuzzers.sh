@@ -2,7 +2,7 @@
 # Runs every libFuzzer target of the fuzz build for a bounded time on its seed corpus
 # (fuzz/corpus/<target>/, read-only: new inputs go to a scratch copy) and fails on any crash,
 # leak, timeout or out-of-memory. docs/reliability.md lists the targets and what they found.
-#   tools/ci/run-fuzzers.sh [BUILD_DIR] [TARGET...]     (default build/fuzz, every target)
+#   tools/ci/run-fuzzers.sh [BUILD_DIR] [TARGET...]     (default build/asan, every target)
 # Environment:
 #   FUZZ_SECONDS   time per target, seconds (default 20)
 #   FUZZ_RSS_MB    RSS and single-allocation limit, MiB (default 2048)
@@ -12,7 +12,7 @@
 # gives its executions.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-build="${1:-$here/build/fuzz}"
+build="${1:-$here/build/asan}"
 shift || true
 seconds="${FUZZ_SECONDS:-20}"
 rss_mb="${FUZZ_RSS_MB:-2048}"
@@ -35,7 +35,7 @@ failed=()
 printf '%-24s %10s %8s %s\n' target executions seconds result
 for target in "${targets[@]}"; do
   exe="$build/fuzz/$target"
-  [[ -x "$exe" ]] || { echo "run-fuzzers: $exe not built (cmake --preset fuzz; cmake --build build/fuzz --target fuzzers)"; exit 2; }
+  [[ -x "$exe" ]] || { echo "run-fuzzers: $exe not built (make fuzz, or cmake --preset fuzz && cmake --build build/asan --target fuzzers)"; exit 2; }
   corpus="$work/$target/corpus"
   artifacts="$work/$target/artifacts/"
   mkdir -p "$corpus" "$artifacts"
