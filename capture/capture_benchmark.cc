@@ -1,11 +1,14 @@
-// Capture throughput on this machine's disk (docs/performance.md):
-//   BM_RawDirectWrite        sequential O_DIRECT writes of 8 MiB blocks (dd oflag=direct):
-//                            the disk's raw rate, measured in the same run.
+// Capture throughput on this machine's disk (docs/performance.md, "Capture performance"):
+//   BM_RawDirectWrite        sequential O_DIRECT writes of 8 MiB blocks, then fdatasync
+//                            (dd bs=8M oflag=direct conv=fdatasync): the disk's raw rate.
 //   BM_SessionWriterFlatOut  12 camera streams of 1280x1024 8-bit records written as fast as
-//                            they go (CRC-32C, headers, fallocate, O_DIRECT, fdatasync).
+//                            they go from 12 threads (CRC-32C, headers, fallocate, O_DIRECT,
+//                            fdatasync).
 //   BM_Recorder12Cameras/F   the whole recorder: 12 sim cameras, 1280x1024 Mono8, F fps,
-//                            software trigger, for FOOTSCAN_BENCH_SECONDS (default 20) s;
-//                            reports drops, MB/s and CPU per frame.
+//                            software trigger, for FOOTSCAN_BENCH_SECONDS (default 20) s, with
+//                            the raw rate measured right before and right after on the same
+//                            disk (2 GiB each); reports written MB/s, raw MB/s, their ratio,
+//                            drops and CPU per frame (whole process).
 // Files go to FOOTSCAN_BENCH_DIR (default: the current folder) and are deleted afterwards.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
@@ -47,31 +50,40 @@ double CpuSeconds() {
   return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
 }
 
-void BM_RawDirectWrite(benchmark::State& state) {
-  const auto dir = BenchDir("raw");
+// The disk's raw sequential rate: `total` bytes of 8 MiB O_DIRECT pwrites to a new file, then
+// fdatasync (what `dd if=/dev/zero bs=8M oflag=direct conv=fdatasync` does). MB/s, or -1.
+double RawDirectRate(const std::filesystem::path& dir, uint64_t total) {
   std::filesystem::create_directories(dir);
   const size_t block = 8 << 20;
-  const uint64_t total = static_cast<uint64_t>(state.range(0)) << 20;
   RecordBuffer buffer(block);
   std::memset(buffer.data(), 0x5A, block);
+  const auto file = dir / "raw.bin";
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_DIRECT, 0644);
+  if (fd < 0) return -1.0;
+  const auto start = std::chrono::steady_clock::now();
+  bool ok = true;
+  for (uint64_t done = 0; ok && done < total; done += block) {
+    ok = ::pwrite(fd, buffer.data(), block, static_cast<off_t>(done)) == static_cast<ssize_t>(block);
+  }
+  ok = ok && ::fdatasync(fd) == 0;
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ::close(fd);
+  std::filesystem::remove(file);
+  return ok ? static_cast<double>(total) / s / 1e6 : -1.0;
+}
+
+void BM_RawDirectWrite(benchmark::State& state) {
+  const auto dir = BenchDir("raw");
+  const uint64_t total = static_cast<uint64_t>(state.range(0)) << 20;
   for (auto _ : state) {
-    const int fd = ::open((dir / "raw.bin").c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_DIRECT, 0644);
-    if (fd < 0) {
-      state.SkipWithError("cannot open with O_DIRECT");
+    const auto start = std::chrono::steady_clock::now();
+    const double rate = RawDirectRate(dir, total);
+    if (rate < 0) {
+      state.SkipWithError("O_DIRECT write failed");
       break;
     }
-    const auto start = std::chrono::steady_clock::now();
-    for (uint64_t done = 0; done < total; done += block) {
-      if (::pwrite(fd, buffer.data(), block, static_cast<off_t>(done)) != static_cast<ssize_t>(block)) {
-        state.SkipWithError("write failed");
-        break;
-      }
-    }
-    ::fdatasync(fd);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    ::close(fd);
-    state.SetIterationTime(s);
-    state.counters["MB_per_s"] = static_cast<double>(total) / s / 1e6;
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    state.counters["MB_per_s"] = rate;
   }
   state.SetBytesProcessed(static_cast<int64_t>(total) * state.iterations());
   std::filesystem::remove_all(dir);
@@ -138,7 +150,9 @@ void BM_Recorder12Cameras(benchmark::State& state) {
   const auto dir = BenchDir("recorder");
   const double seconds = BenchSeconds();
   const auto fps = static_cast<double>(state.range(0));
+  const uint64_t raw_bytes = 2048ull << 20;
   for (auto _ : state) {
+    const double raw_before = RawDirectRate(BenchDir("raw"), raw_bytes);
     DefaultBackendOptions backends;
     backends.aravis = false;
     auto source = std::make_shared<StampSource>();
@@ -148,7 +162,7 @@ void BM_Recorder12Cameras(benchmark::State& state) {
     config.duration_s = seconds;
     config.trigger_uri = "software:";
     config.trigger.rate_hz = fps;
-    config.queue_frames = 24;
+    config.queue_frames = 48;  // 0.8 s of frames per camera at 60 fps (755 MB in all)
     for (int i = 0; i < kCameras; ++i) {
       SimCameraSpec spec;
       spec.name = "cam" + std::to_string(i);
@@ -177,8 +191,21 @@ void BM_Recorder12Cameras(benchmark::State& state) {
       drops += c.queue_drops + c.camera_drops;
     }
     state.SetIterationTime(summary->duration_s);
-    state.counters["MB_per_s"] = static_cast<double>(summary->bytes_written) / summary->duration_s / 1e6;
-    state.counters["offered_MB_per_s"] = kCameras * fps * kWidth * kHeight / 1e6;
+    std::filesystem::remove_all(dir);
+    const double raw_after = RawDirectRate(BenchDir("raw"), raw_bytes);
+    const double raw = 0.5 * (raw_before + raw_after);
+    const double written = static_cast<double>(summary->bytes_written) / summary->duration_s / 1e6;
+    const double offered = kCameras * fps * static_cast<double>(RecordSizeFor(kWidth * kHeight)) / 1e6;
+    state.counters["MB_per_s"] = written;
+    state.counters["offered_MB_per_s"] = offered;
+    // The disk's raw rate in the same run: 2 GiB of 8 MiB O_DIRECT writes before and after.
+    state.counters["raw_MB_per_s"] = raw;
+    state.counters["raw_before"] = raw_before;
+    state.counters["raw_after"] = raw_after;
+    // Written / raw; and written / what could be written (the offered rate if the disk is
+    // faster, the raw rate if not).
+    state.counters["ratio_raw"] = written / raw;
+    state.counters["ratio_achievable"] = written / std::min(raw, offered);
     state.counters["frames"] = static_cast<double>(frames);
     state.counters["drops"] = static_cast<double>(drops);
     state.counters["complete_framesets"] = static_cast<double>(summary->complete_framesets);

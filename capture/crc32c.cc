@@ -25,26 +25,37 @@ constexpr std::array<uint32_t, 256> MakeTable() {
 
 constexpr std::array<uint32_t, 256> kTable = MakeTable();
 
+// Multiplication of two polynomials modulo the CRC-32C polynomial, in the reflected bit order
+// of the register (bit 31 = x^0), as in zlib's crc32_combine.
+uint32_t MultModP(uint32_t a, uint32_t b) {
+  uint32_t m = 1u << 31;
+  uint32_t p = 0;
+  for (;;) {
+    if ((a & m) != 0) {
+      p ^= b;
+      if ((a & (m - 1)) == 0) break;
+    }
+    m >>= 1;
+    b = (b & 1u) ? (b >> 1) ^ kPolyReflected : b >> 1;
+  }
+  return p;
+}
+
+// x^(8 * bytes) modulo the polynomial: the operator that runs a register over `bytes` zeros.
+uint32_t ShiftOperator(uint64_t bytes) {
+  uint32_t x2k = 1u << 23;     // x^(8 * 2^k), from x^8 (one byte), squared at each step
+  uint32_t result = 1u << 31;  // x^0
+  for (uint64_t n = bytes; n != 0; n >>= 1) {
+    if ((n & 1u) != 0) result = MultModP(x2k, result);
+    x2k = MultModP(x2k, x2k);
+  }
+  return result;
+}
+
 #if defined(__x86_64__)
-__attribute__((target("sse4.2"))) uint32_t ExtendHardware(uint32_t crc, const uint8_t* p,
-                                                          size_t size) {
-  uint64_t c = ~crc;
-  while (size > 0 && (reinterpret_cast<uintptr_t>(p) & 7u) != 0) {
-    c = _mm_crc32_u8(static_cast<uint32_t>(c), *p++);
-    --size;
-  }
-  // Four independent-looking steps per iteration keep the loop overhead low; the crc32
-  // instruction is pipelined (latency 3, throughput 1), so this runs at its latency bound.
-  while (size >= 32) {
-    uint64_t w[4];
-    std::memcpy(w, p, sizeof(w));
-    c = _mm_crc32_u64(c, w[0]);
-    c = _mm_crc32_u64(c, w[1]);
-    c = _mm_crc32_u64(c, w[2]);
-    c = _mm_crc32_u64(c, w[3]);
-    p += 32;
-    size -= 32;
-  }
+// One register over p[0, size) with the 8-byte instruction; `c` is the raw register.
+__attribute__((target("sse4.2"))) uint64_t RunHardware(uint64_t c, const uint8_t* p,
+                                                       size_t size) {
   while (size >= 8) {
     uint64_t w;
     std::memcpy(&w, p, sizeof(w));
@@ -56,7 +67,39 @@ __attribute__((target("sse4.2"))) uint32_t ExtendHardware(uint32_t crc, const ui
     c = _mm_crc32_u8(static_cast<uint32_t>(c), *p++);
     --size;
   }
-  return ~static_cast<uint32_t>(c);
+  return c;
+}
+
+// The crc32 instruction has latency 3 and throughput 1 per cycle, so one dependent chain runs
+// at a third of the unit's speed. Large buffers are cut into three lanes run in parallel, and
+// the lane registers are joined by linearity: reg(A|B) = reg(A) * x^(8|B|) + reg0(B)
+// (Castagnoli's CRC over GF(2); the combination step is zlib's crc32_combine).
+__attribute__((target("sse4.2"))) uint32_t ExtendHardware(uint32_t crc, const uint8_t* p,
+                                                          size_t size) {
+  uint64_t c = ~crc;
+  constexpr size_t kMinLaned = 3 * 4096;
+  if (size >= kMinLaned) {
+    const size_t lane = size / 24 * 8;
+    const uint8_t* a = p;
+    const uint8_t* b = p + lane;
+    const uint8_t* d = p + 2 * lane;
+    uint64_t ca = c, cb = 0, cd = 0;
+    for (size_t i = 0; i < lane; i += 8) {
+      uint64_t wa, wb, wd;
+      std::memcpy(&wa, a + i, 8);
+      std::memcpy(&wb, b + i, 8);
+      std::memcpy(&wd, d + i, 8);
+      ca = _mm_crc32_u64(ca, wa);
+      cb = _mm_crc32_u64(cb, wb);
+      cd = _mm_crc32_u64(cd, wd);
+    }
+    const uint32_t shift = ShiftOperator(lane);
+    c = MultModP(shift, static_cast<uint32_t>(ca)) ^ static_cast<uint32_t>(cb);
+    c = MultModP(shift, static_cast<uint32_t>(c)) ^ static_cast<uint32_t>(cd);
+    p += 3 * lane;
+    size -= 3 * lane;
+  }
+  return ~static_cast<uint32_t>(RunHardware(c, p, size));
 }
 
 bool DetectHardware() {

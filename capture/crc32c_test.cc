@@ -29,6 +29,24 @@ TEST(Crc32cTest, HardwareAndPortablePathsAgreeOnEveryLengthAndAlignment) {
   }
 }
 
+// Buffers of 3 pages and more take the three-lane path; lane boundaries fall everywhere.
+TEST(Crc32cTest, LanedPathAgreesWithPortableOnFrameSizedBuffers) {
+  std::mt19937 rng(11);
+  std::vector<uint8_t> data(1280 * 1024 + 64);
+  for (auto& b : data) b = static_cast<uint8_t>(rng());
+  for (size_t size : {3u * 4096 - 1, 3u * 4096, 3u * 4096 + 1, 3u * 4096 + 23, 100003u,
+                      1280u * 1024, 1280u * 1024 + 57}) {
+    for (size_t offset : {0u, 3u}) {
+      EXPECT_EQ(Crc32c(data.data() + offset, size),
+                Crc32cExtendPortable(0, data.data() + offset, size))
+          << "offset " << offset << " size " << size;
+    }
+  }
+  const uint32_t seed = Crc32c(data.data(), 5);
+  EXPECT_EQ(Crc32cExtend(seed, data.data() + 5, 200000),
+            Crc32cExtendPortable(seed, data.data() + 5, 200000));
+}
+
 TEST(Crc32cTest, ExtendingInPiecesEqualsOneCall) {
   std::vector<uint8_t> data(1000);
   for (size_t i = 0; i < data.size(); ++i) data[i] = static_cast<uint8_t>(i * 13);

@@ -54,11 +54,10 @@ struct Recorder::Stream {
   std::vector<RecordMeta> metas;  // metadata of the frame in buffers[i]
 
   std::mutex mutex;
-  std::condition_variable ready;
   std::deque<size_t> free;     // buffers the acquisition thread may fill
   std::deque<size_t> pending;  // buffers waiting for the writer
-  bool acquisition_done = false;
   std::string error;           // guarded by mutex
+  bool write_failed = false;   // writer thread only
 
   std::atomic<bool> acquiring{true};
   std::atomic<bool> alive{true};
@@ -66,7 +65,6 @@ struct Recorder::Stream {
   std::atomic<uint64_t> queue_drops{0};
   std::atomic<uint64_t> incomplete{0};
   std::thread acquire_thread;
-  std::thread write_thread;
   uint64_t last_frames = 0;  // for the live status rates
   uint64_t last_bytes = 0;
 
@@ -83,13 +81,13 @@ Recorder::~Recorder() {
   for (auto& stream : streams_) {
     stream->acquiring.store(false);
     if (stream->acquire_thread.joinable()) stream->acquire_thread.join();
-    {
-      std::lock_guard<std::mutex> lock(stream->mutex);
-      stream->acquisition_done = true;
-    }
-    stream->ready.notify_all();
-    if (stream->write_thread.joinable()) stream->write_thread.join();
   }
+  {
+    std::lock_guard<std::mutex> lock(write_mutex_);
+    acquisition_finished_ = true;
+  }
+  write_ready_.notify_all();
+  if (write_thread_.joinable()) write_thread_.join();
 }
 
 Status Recorder::Setup() {
@@ -115,6 +113,8 @@ Status Recorder::Setup() {
     const uint64_t capacity = FrameCapacity(config, (*device)->info());
     for (size_t i = 0; i < config_.queue_frames; ++i) {
       stream->buffers.emplace_back(capacity);
+      // Touch every page now: first-touch page faults would otherwise land in the recording.
+      std::memset(stream->buffers.back().data(), 0, RecordSizeFor(capacity));
       stream->free.push_back(i);
     }
     stream->metas.resize(config_.queue_frames);
@@ -196,39 +196,72 @@ void Recorder::AcquireLoop(Stream& s) {
       std::lock_guard<std::mutex> lock(s.mutex);
       s.pending.push_back(*slot);
     }
-    s.ready.notify_one();
+    {
+      std::lock_guard<std::mutex> lock(write_mutex_);
+      ++write_seq_;
+    }
+    write_ready_.notify_one();
   }
-  {
-    std::lock_guard<std::mutex> lock(s.mutex);
-    s.acquisition_done = true;
-  }
-  s.ready.notify_one();
 }
 
-void Recorder::WriteLoop(Stream& s) {
-  bool failed = false;
+// Passes over the cameras until a pass finds nothing queued after the acquisition threads
+// ended; sleeps while no camera has queued a frame since the last look.
+void Recorder::WriteLoop() {
   for (;;) {
-    size_t slot;
+    uint64_t seen;
+    bool finished;
     {
-      std::unique_lock<std::mutex> lock(s.mutex);
-      s.ready.wait(lock, [&] { return !s.pending.empty() || s.acquisition_done; });
-      if (s.pending.empty()) break;
-      slot = s.pending.front();
+      std::lock_guard<std::mutex> lock(write_mutex_);
+      seen = write_seq_;
+      finished = acquisition_finished_;
+    }
+    bool wrote = false;
+    for (auto& s : streams_) wrote |= WriteQueued(*s);
+    if (wrote) continue;
+    if (finished) break;  // every frame queued before `finished` was seen by this pass
+    std::unique_lock<std::mutex> lock(write_mutex_);
+    write_ready_.wait(lock, [&] { return write_seq_ != seen || acquisition_finished_; });
+  }
+}
+
+// Writes everything the camera has queued (up to kMaxBatchBytes) in one batch; false if
+// nothing was queued.
+bool Recorder::WriteQueued(Stream& s) {
+  constexpr uint64_t kMaxBatchBytes = 64ull << 20;
+  std::vector<size_t> batch;
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    uint64_t bytes = 0;
+    while (!s.pending.empty() && bytes < kMaxBatchBytes) {
+      batch.push_back(s.pending.front());
+      bytes += RecordSizeFor(s.metas[batch.back()].payload_size());
       s.pending.pop_front();
     }
-    if (!failed) {
-      Status status = s.segment->Write(s.metas[slot], s.buffers[slot]);
-      if (!status.ok()) {
-        failed = true;
-        s.SetError(status.ToString());
-        if (status.code() == StatusCode::kResourceExhausted) disk_full_.store(true);
-      }
-    } else {
-      s.queue_drops.fetch_add(1);
-    }
-    std::lock_guard<std::mutex> lock(s.mutex);
-    s.free.push_back(slot);
   }
+  if (batch.empty()) return false;
+  if (s.write_failed) {
+    s.queue_drops.fetch_add(batch.size());
+  } else {
+    std::vector<RecordMeta> metas;
+    std::vector<RecordBuffer*> buffers;
+    for (size_t slot : batch) {
+      metas.push_back(s.metas[slot]);
+      buffers.push_back(&s.buffers[slot]);
+    }
+    const uint64_t before = s.segment->frames_written();
+    Status status = s.segment->WriteBatch(metas, buffers);
+    if (!status.ok()) {
+      s.write_failed = true;
+      // The failing frame and the rest of the batch are not in the session: counted as drops.
+      const uint64_t written = s.segment->frames_written() - std::min(before, s.segment->frames_written());
+      s.queue_drops.fetch_add(batch.size() - std::min<uint64_t>(written, batch.size()));
+      s.SetError(status.ToString());
+      if (status.code() == StatusCode::kResourceExhausted) disk_full_.store(true);
+    }
+  }
+  std::lock_guard<std::mutex> lock(s.mutex);
+  for (size_t slot : batch) s.free.push_back(slot);
+  return true;
 }
 
 std::string Recorder::CheckStop(double elapsed_s) const {
@@ -286,8 +319,8 @@ Expected<RecorderSummary> Recorder::Run() {
       return status.WithContext("starting camera " + s->camera.name);
     }
   }
+  write_thread_ = std::thread([this] { WriteLoop(); });
   for (auto& s : streams_) {
-    s->write_thread = std::thread([this, stream = s.get()] { WriteLoop(*stream); });
     s->acquire_thread = std::thread([this, stream = s.get()] { AcquireLoop(*stream); });
   }
   if (trigger_) {
@@ -318,7 +351,12 @@ Expected<RecorderSummary> Recorder::Run() {
   for (auto& s : streams_) s->acquiring.store(false);
   for (auto& s : streams_) s->acquire_thread.join();
   for (auto& s : streams_) (void)s->device->Stop();
-  for (auto& s : streams_) s->write_thread.join();
+  {
+    std::lock_guard<std::mutex> lock(write_mutex_);
+    acquisition_finished_ = true;
+  }
+  write_ready_.notify_all();
+  write_thread_.join();
   const double cpu_s = ProcessCpuSeconds() - cpu_start;
 
   FinalizeInput input;

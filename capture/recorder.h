@@ -2,11 +2,13 @@
 //
 // It opens and configures every camera through the CameraManager (any backend: Aravis, V4L2,
 // or sim, which the simulator renders through), arms the trigger, and runs two threads per
-// camera: an acquisition thread that copies each frame into a free record buffer (the one
-// copy per frame) and releases the driver's buffer at once, and a writer thread that writes
-// the buffers to the camera's segment. The queue between them is bounded by queue_frames
-// buffers; when it is full the frame is dropped and counted (acquisition never waits for the
-// disk). A camera that disappears is reported and the others go on; a full disk stops the
+// camera: an acquisition thread per camera copies each frame into a free record buffer (the one
+// copy per frame) and releases the driver's buffer at once; one writer thread for the session
+// (its folder is on one disk) goes round the cameras and writes all the records a camera has
+// queued in one vectored O_DIRECT write, so the disk sees few large sequential writes and the
+// batches grow by themselves when it falls behind. Each camera's queue is bounded by
+// queue_frames buffers, all allocated and touched before recording starts; when it is full the
+// frame is dropped and counted (acquisition never waits for the disk). A camera that disappears is reported and the others go on; a full disk stops the
 // recording cleanly. Stops on duration, frame count, RequestStop() or the stop flag (which the
 // CLI sets from SIGINT/SIGTERM), then finalizes the session: framesets are assembled by
 // trigger pulse id (or timestamp), drops counted per camera and per frameset.
@@ -15,8 +17,11 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <functional>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "capture/capture_config.h"
@@ -92,7 +97,8 @@ class Recorder {
   struct Stream;
   Status Setup();
   void AcquireLoop(Stream& stream);
-  void WriteLoop(Stream& stream);
+  void WriteLoop();
+  bool WriteQueued(Stream& stream);
   RecorderStatus Snapshot(double elapsed_s, double interval_s);
   std::string CheckStop(double elapsed_s) const;
 
@@ -103,6 +109,11 @@ class Recorder {
   std::unique_ptr<class SessionWriter> writer_;
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> disk_full_{false};
+  std::thread write_thread_;
+  std::mutex write_mutex_;  // guards write_seq_, acquisition_finished_
+  std::condition_variable write_ready_;
+  uint64_t write_seq_ = 0;  // counts frames queued by any camera
+  bool acquisition_finished_ = false;
   const std::atomic<bool>* external_stop_ = nullptr;
   std::function<void(const RecorderStatus&)> status_callback_;
   double status_interval_s_ = 1.0;

@@ -2,10 +2,12 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
@@ -25,6 +27,9 @@ Status ErrnoStatus(int err, const std::string& what) {
   if (code == StatusCode::kResourceExhausted) message += " (disk full: free space or use another disk)";
   return Status(code, message);
 }
+
+// Records per pwritev (Linux' IOV_MAX is 1024).
+constexpr size_t kMaxIovecs = 1024;
 
 }  // namespace
 
@@ -150,35 +155,118 @@ Status SegmentWriter::WriteAt(const uint8_t* data, uint64_t size, uint64_t offse
   return Status::Ok();
 }
 
-Status SegmentWriter::Write(const RecordMeta& meta_in, RecordBuffer& buffer) {
+Status SegmentWriter::Write(const RecordMeta& meta, RecordBuffer& buffer) {
+  RecordBuffer* one = &buffer;
+  return WriteBatch(std::span<const RecordMeta>(&meta, 1), std::span<RecordBuffer* const>(&one, 1));
+}
+
+Status SegmentWriter::WriteBatch(std::span<const RecordMeta> records,
+                                 std::span<RecordBuffer* const> buffers) {
   if (!failure_.ok()) return failure_;
   if (closed_) return Status(StatusCode::kFailedPrecondition, "segment writer is closed");
-  if (meta_in.frame.camera_id != camera_id_ || meta_in.payload_size() > buffer.payload_capacity()) {
+  if (records.size() != buffers.size()) {
     return Status(StatusCode::kInvalidArgument,
-                  fmt::format("frame of camera {} with {} bytes given to the writer of camera {} "
-                              "(buffer {} bytes)", meta_in.frame.camera_id, meta_in.payload_size(),
-                              camera_id_, buffer.payload_capacity()));
+                  fmt::format("{} records with {} buffers", records.size(), buffers.size()));
   }
-  RecordMeta meta = meta_in;
-  meta.frame.camera_uri.clear();
-  meta.payload_crc32c = Crc32c(buffer.payload(), meta.payload_size());
-  const uint64_t record_size = RecordSizeFor(meta.payload_size());
-  EncodeRecordHeader(meta, buffer.data());
-  const uint64_t used = kRecordHeaderSize + meta.payload_size();
-  std::memset(buffer.data() + used, 0, record_size - used);
+  for (size_t i = 0; i < records.size(); ++i) {
+    const RecordMeta& m = records[i];
+    if (m.frame.camera_id != camera_id_ || m.payload_size() > buffers[i]->payload_capacity()) {
+      return Status(StatusCode::kInvalidArgument,
+                    fmt::format("frame of camera {} with {} bytes given to the writer of camera {} "
+                                "(buffer {} bytes)", m.frame.camera_id, m.payload_size(),
+                                camera_id_, buffers[i]->payload_capacity()));
+    }
+  }
+  size_t begin = 0;
+  while (begin < records.size()) {
+    // A run: the records that fit in the current segment, at most IOV_MAX of them.
+    uint64_t end_offset = offset_;
+    size_t end = begin;
+    while (end < records.size() && end - begin < kMaxIovecs) {
+      const uint64_t size = RecordSizeFor(records[end].payload_size());
+      if (end_offset + size > options_.segment_max_bytes && end_offset > kSegmentHeaderSize) break;
+      end_offset += size;
+      ++end;
+    }
+    if (end == begin) {  // the next record starts a new segment
+      if (Status s = CloseSegment(); !s.ok()) return s;
+      if (Status s = OpenSegment(segments_.back().number + 1); !s.ok()) return s;
+      continue;
+    }
+    auto [written, status] = WriteRun(records, buffers, begin, end);
+    if (!status.ok()) return status;
+    begin += written;
+  }
+  return MaybeSync();
+}
 
-  if (offset_ + record_size > options_.segment_max_bytes && offset_ > kSegmentHeaderSize) {
-    if (Status s = CloseSegment(); !s.ok()) return s;
-    if (Status s = OpenSegment(segments_.back().number + 1); !s.ok()) return s;
+std::pair<size_t, Status> SegmentWriter::WriteRun(std::span<const RecordMeta> records,
+                                                  std::span<RecordBuffer* const> buffers,
+                                                  size_t begin, size_t end) {
+  // Headers (with the payload CRCs) and padding; space reserved record by record so that a
+  // nearly full disk still takes every record that fits.
+  std::vector<iovec> iov;
+  std::vector<RecordMeta> metas;
+  uint64_t run_bytes = 0;
+  Status status;
+  for (size_t i = begin; i < end; ++i) {
+    RecordMeta meta = records[i];
+    meta.frame.camera_uri.clear();
+    RecordBuffer& buffer = *buffers[i];
+    meta.payload_crc32c = Crc32c(buffer.payload(), meta.payload_size());
+    const uint64_t record_size = RecordSizeFor(meta.payload_size());
+    if (status = Reserve(offset_ + run_bytes + record_size); !status.ok()) break;
+    EncodeRecordHeader(meta, buffer.data());
+    const uint64_t used = kRecordHeaderSize + meta.payload_size();
+    std::memset(buffer.data() + used, 0, record_size - used);
+    iov.push_back(iovec{buffer.data(), record_size});
+    metas.push_back(std::move(meta));
+    run_bytes += record_size;
   }
-  if (Status s = Reserve(offset_ + record_size); !s.ok()) return s;
-  if (Status s = WriteAt(buffer.data(), record_size, offset_); !s.ok()) return s;
+  uint64_t done = 0;
+  size_t k = 0;  // first iovec not completely written
+  while (k < iov.size()) {
+    const ssize_t n = ::pwritev(fd_, iov.data() + k, static_cast<int>(iov.size() - k),
+                                static_cast<off_t>(offset_ + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : ENOSPC;
+      status = Fail(ErrnoStatus(err, fmt::format("cannot write {} at offset {}",
+                                                 segments_.back().file, offset_ + done)));
+      break;
+    }
+    done += static_cast<uint64_t>(n);
+    for (auto left = static_cast<uint64_t>(n); left > 0 && k < iov.size();) {
+      const uint64_t take = std::min<uint64_t>(left, iov[k].iov_len);
+      iov[k].iov_base = static_cast<uint8_t*>(iov[k].iov_base) + take;
+      iov[k].iov_len -= take;
+      left -= take;
+      if (iov[k].iov_len == 0) ++k;
+    }
+  }
+  // Index the records that are completely on the disk (all of them unless it failed).
+  uint64_t indexed = 0;
+  size_t written = 0;
+  for (const RecordMeta& meta : metas) {
+    const uint64_t record_size = RecordSizeFor(meta.payload_size());
+    if (indexed + record_size > done) break;
+    Index(meta, record_size);
+    indexed += record_size;
+    ++written;
+  }
+  return {written, status};
+}
+
+void SegmentWriter::Index(const RecordMeta& meta, uint64_t record_size) {
   frames_.push_back(FrameLocation{meta, segments_.back().number, offset_});
   offset_ += record_size;
   segments_.back().frames++;
   segments_.back().bytes = offset_;
   frames_written_.store(frames_.size());
   bytes_written_.fetch_add(record_size);
+}
+
+Status SegmentWriter::MaybeSync() {
   const int64_t now = MonotonicNs();
   if (static_cast<double>(now - last_sync_ns_) >= options_.sync_interval_s * 1e9) return Sync();
   return Status::Ok();

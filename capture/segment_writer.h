@@ -17,6 +17,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "capture/frame_record.h"
@@ -81,6 +82,11 @@ class SegmentWriter {
   // Writes the record whose payload the caller put in `buffer` (meta.payload_size bytes);
   // fills in the payload CRC and the header. `meta.camera_id` must be this writer's camera.
   Status Write(const RecordMeta& meta, RecordBuffer& buffer);
+  // Writes several records back to back: records[i]'s payload is in *buffers[i]. Consecutive
+  // records of one segment go to the disk in one pwritev (one system call and one extent
+  // update for the batch instead of one per frame). Same checks and failure rules as Write();
+  // on a failure the records before the failing one are written and indexed.
+  Status WriteBatch(std::span<const RecordMeta> records, std::span<RecordBuffer* const> buffers);
   // Copies `payload` into an internal buffer and writes it (tests, simple callers).
   Status Append(const RecordMeta& meta, std::span<const uint8_t> payload);
   // fdatasync now; advances durable_frames().
@@ -105,6 +111,13 @@ class SegmentWriter {
   Status CloseSegment();
   Status Reserve(uint64_t end);
   Status WriteAt(const uint8_t* data, uint64_t size, uint64_t offset);
+  // Writes records [begin, end) of the prepared batch at offset_; returns how many were
+  // written completely and the failure, if any.
+  std::pair<size_t, Status> WriteRun(std::span<const RecordMeta> records,
+                                     std::span<RecordBuffer* const> buffers, size_t begin,
+                                     size_t end);
+  void Index(const RecordMeta& meta, uint64_t record_size);
+  Status MaybeSync();
   Status Fail(Status status);
 
   std::filesystem::path session_;

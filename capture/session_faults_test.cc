@@ -80,14 +80,21 @@ TEST(SessionFaultsTest, SigkillMidRecordingThenRecoverKeepsEveryDurableFrame) {
       RecordUntilKilled(folder, pipe_fds[1]);
     }
     ::close(pipe_fds[1]);
+    std::vector<uint64_t> durable(2, 0);
+    uint32_t message[2];
+    // Kill at a random moment once both cameras have some durable frames (on a loaded
+    // machine fsyncs are slow, so a fixed delay may see almost none).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (std::min(durable[0], durable[1]) <= 10 && std::chrono::steady_clock::now() < deadline &&
+           ::read(pipe_fds[0], message, sizeof(message)) == sizeof(message)) {
+      durable[message[0]] = std::max<uint64_t>(durable[message[0]], message[1]);
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(
-        std::uniform_int_distribution<int>(150, 600)(rng)));
+        std::uniform_int_distribution<int>(0, 400)(rng)));
     ASSERT_EQ(::kill(child, SIGKILL), 0);
     int wstatus = 0;
     ASSERT_EQ(::waitpid(child, &wstatus, 0), child);
     ASSERT_TRUE(WIFSIGNALED(wstatus)) << "child exited early with " << WEXITSTATUS(wstatus);
-    std::vector<uint64_t> durable(2, 0);
-    uint32_t message[2];
     while (::read(pipe_fds[0], message, sizeof(message)) == sizeof(message)) {
       durable[message[0]] = std::max<uint64_t>(durable[message[0]], message[1]);
     }
