@@ -7,11 +7,15 @@
 
 #include "core/error.h"
 #include "core/logging.h"
+#include "core/options.h"
 
 namespace footscan {
 
 void FusionOptions::Check() const {
   tsdf.Check();
+  OptionChecker("FusionOptions")
+      .That("mesh_step_voxels", mesh_step_voxels, mesh_step_voxels == 1 || mesh_step_voxels == 2,
+            "must be 1 or 2");
   marching.Check();
   cleanup.Check();
 }
@@ -61,6 +65,12 @@ FusionResult FuseDepthMaps(const Rig& rig, const std::vector<DepthMap>& depth_ma
   s.num_depth_maps = depth_maps.size();
   TsdfIntegration fused = IntegrateTsdf(depth_maps, options.tsdf);
   s.tsdf = fused.summary;
+  if (options.mesh_step_voxels == 2) {
+    const auto t_down = std::chrono::steady_clock::now();
+    fused.volume = DownsampleTsdf(fused.volume, options.tsdf.glass_floor);
+    s.tsdf.seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_down).count();
+  }
   IsoSurface surface = ExtractIsoSurface(fused.volume, options.marching);
   fused.volume = TsdfVolume();  // release the volume before meshing
   s.marching = surface.summary;

@@ -24,6 +24,8 @@ namespace footscan {
 
 struct FusionOptions {
   TsdfOptions tsdf;                // voxel size, band, scan volume
+  int mesh_step_voxels = 2;        // mesh the field on every voxel (1) or a 2x coarser lattice
+                                   // (2: 4x fewer triangles, decimation 6x faster), {1, 2}
   MarchingCubesOptions marching;   // weight below which a voxel counts as unobserved
   MeshCleanupOptions cleanup;      // components, holes, decimation, glass clamp
   void Check() const;

@@ -110,12 +110,17 @@ void Decimate(TriMesh& mesh, const MeshCleanupOptions& options) {
   OpenMesh::Decimater::ModQuadricT<TriMesh>::Handle quadric;
   OpenMesh::Decimater::ModNormalFlippingT<TriMesh>::Handle flipping;
   decimater.add(quadric);
-  decimater.add(flipping);
+  if (options.max_normal_flip_deg < 180.0) decimater.add(flipping);
   decimater.module(quadric).unset_max_err();
-  decimater.module(flipping).set_max_normal_deviation(options.max_normal_flip_deg);
+  if (options.max_normal_flip_deg < 180.0) {
+    decimater.module(flipping).set_max_normal_deviation(options.max_normal_flip_deg);
+  }
   decimater.initialize();
-  decimater.set_samples(8);
+  decimater.set_samples(4);
+  const bool log_enabled = omlog().is_enabled();
+  omlog().disable();  // "no collapses performed ..." when it reaches a local limit
   decimater.decimate_to_faces(0, options.target_faces);
+  if (log_enabled) omlog().enable();
   mesh.garbage_collection();
 }
 

@@ -260,4 +260,43 @@ TsdfIntegration IntegrateTsdf(const std::vector<DepthMap>& depth_maps,
   return result;
 }
 
+TsdfVolume DownsampleTsdf(const TsdfVolume& fine, bool glass_floor) {
+  const double h = fine.voxel_size();
+  const Eigen::Vector3i& n = fine.dims();
+  // Fine layers 2K - 1 and 2K make coarse layer K with the floor (z centre (2K - 1) h);
+  // without the floor, fine layers 2K and 2K + 1.
+  const int shift = glass_floor ? 1 : 0;
+  const Eigen::Vector3i dims(n.x() / 2, n.y() / 2, (n.z() + shift) / 2);
+  const Eigen::Vector3d origin =
+      fine.origin() + Eigen::Vector3d(0.5 * h, 0.5 * h, glass_floor ? -0.5 * h : 0.5 * h);
+  TsdfVolume coarse(origin, 2.0 * h, dims.cwiseMax(1));
+  ParallelFor(0, static_cast<size_t>(dims.z()), [&](size_t kk) {
+    const int K = static_cast<int>(kk);
+    for (int J = 0; J < dims.y(); ++J) {
+      for (int I = 0; I < dims.x(); ++I) {
+        double sum_wd = 0.0, sum_w = 0.0;
+        for (int c = 0; c < 8; ++c) {
+          const int i = 2 * I + (c & 1), j = 2 * J + ((c >> 1) & 1);
+          const int k = 2 * K - shift + (c >> 2);
+          if (k < 0 || k >= n.z()) continue;
+          const size_t index = fine.Index(i, j, k);
+          sum_wd += static_cast<double>(fine.weight(index)) * fine.distance(index);
+          sum_w += fine.weight(index);
+        }
+        const size_t index = coarse.Index(I, J, K);
+        if (glass_floor && K == 0) {
+          coarse.distances()[index] = static_cast<float>(h);  // half a coarse voxel below
+          coarse.weights()[index] = std::max(static_cast<float>(sum_w / 8.0), 1.0f);
+        } else if (sum_w > 0.0) {
+          double d = sum_wd / sum_w;
+          if (glass_floor) d = std::max(d, -coarse.Center(I, J, K).z());
+          coarse.distances()[index] = static_cast<float>(d);
+          coarse.weights()[index] = static_cast<float>(sum_w / 8.0);
+        }
+      }
+    }
+  });
+  return coarse;
+}
+
 }  // namespace footscan

@@ -98,4 +98,10 @@ struct TsdfIntegration {
 // volume would exceed max_voxels.
 TsdfIntegration IntegrateTsdf(const std::vector<DepthMap>& depth_maps, const TsdfOptions& options);
 
+// The field on a lattice twice as coarse, for meshing: each coarse voxel is the weighted mean of
+// 2 x 2 x 2 fine voxels (weight: their mean). With the glass floor the coarse layers are paired so
+// that layer 0 again lies half a (coarse) voxel below the glass and the cut max(d, -z) is
+// reapplied, so the contact patch stays exactly at z = 0.
+TsdfVolume DownsampleTsdf(const TsdfVolume& fine, bool glass_floor);
+
 }  // namespace footscan
