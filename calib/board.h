@@ -56,6 +56,7 @@ enum class BoardFace { kFront, kBack };
 struct DoubleSidedOptions {
   double thickness_m = 0.005;  // distance between the two printed faces, metres, > 0
   int back_first_marker_id = -1;  // first marker id of the back face (-1: after the front's)
+  bool operator==(const DoubleSidedOptions&) const = default;
 };
 
 struct BoardDefinition {
@@ -90,6 +91,7 @@ struct BoardDefinition {
   std::optional<Problem> FindProblem() const;
   // Throws InvalidArgument "BoardDefinition[charuco-9x7]::marker_size_m = 0.04: must be ...".
   void Check() const;
+  bool operator==(const BoardDefinition&) const = default;
 };
 
 // Corners of one face in the board frame (front frame for both faces; ids per face from 0).

@@ -70,8 +70,16 @@ Parameters MakeParameters(const BundleInput& input) {
   return parameters;
 }
 
-bool IsRefractive(const BundleInput& input, int camera_index, bool refraction) {
-  return refraction && input.cameras[camera_index].role == CameraRole::kBelow;
+bool PoseBelowGlass(const BundleInput& input, int pose_index) {
+  return !input.pose_below_glass.empty() && input.pose_below_glass[pose_index];
+}
+
+// How the ray of an observation crosses the plate (kNone for every one without refraction).
+PlateCrossing Crossing(const BundleInput& input, const CornerObservation& observation,
+                       bool refraction) {
+  if (!refraction) return PlateCrossing::kNone;
+  return CrossingFor(input.cameras[observation.camera_index].role,
+                     PoseBelowGlass(input, observation.pose_index));
 }
 
 // The back face of the fixed board (the board lying on the glass) touches the top surface.
@@ -88,9 +96,11 @@ std::optional<Eigen::Vector2d> Residual(const BundleInput& input, const Paramete
       corners[observation.face == BoardFace::kFront ? 0 : 1][observation.corner_id];
   Eigen::Vector2d residual;
   bool ok = false;
-  if (IsRefractive(input, c, refraction)) {
+  const PlateCrossing crossing = Crossing(input, observation, refraction);
+  if (crossing != PlateCrossing::kNone) {
     internal::RefractiveCornerCost cost(observation.pixel, corner, parameters.refractive_index,
-                                        OnTopSurface(input, observation));
+                                        OnTopSurface(input, observation),
+                                        crossing == PlateCrossing::kDownward);
     ok = cost(parameters.intrinsics[c].data(), parameters.cam_from_world[c].data(),
               parameters.world_from_board[observation.pose_index].data(),
               parameters.normal.data(), &parameters.offset, &parameters.thickness,
@@ -116,6 +126,11 @@ void CheckInput(const BundleInput& input, const BundleOptions& options) {
   }
   if (input.fixed_pose >= num_poses || input.fixed_camera >= num_cameras) {
     throw InvalidArgument("RunBundleAdjustment: fixed_pose or fixed_camera out of range");
+  }
+  if (!input.pose_below_glass.empty() &&
+      (static_cast<int>(input.pose_below_glass.size()) != num_poses || !input.plate)) {
+    throw InvalidArgument("RunBundleAdjustment: pose_below_glass needs one entry per board pose "
+                          "and a plate");
   }
   const int num_corners = input.board.NumCorners();
   for (size_t i = 0; i < input.observations.size(); ++i) {
@@ -179,11 +194,13 @@ ProblemBlocks BuildProblem(const BundleInput& input, const BundleOptions& option
     double* intrinsics = parameters->intrinsics[c].data();
     double* camera = parameters->cam_from_world[c].data();
     double* board = parameters->world_from_board[observation.pose_index].data();
-    if (IsRefractive(input, c, options.refraction)) {
+    const PlateCrossing crossing = Crossing(input, observation, options.refraction);
+    if (crossing != PlateCrossing::kNone) {
       problem->AddResidualBlock(
           internal::RefractiveCornerCost::Create(observation.pixel, corner,
                                                  parameters->refractive_index,
-                                                 OnTopSurface(input, observation)),
+                                                 OnTopSurface(input, observation),
+                                                 crossing == PlateCrossing::kDownward),
                                 MakeLoss(options), intrinsics, camera, board,
                                 parameters->normal.data(), &parameters->offset,
                                 &parameters->thickness);

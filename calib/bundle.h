@@ -43,6 +43,9 @@ struct BundleInput {
   std::optional<GlassPlate> plate;         // initial plate; required for cameras below
   BoardDefinition board;
   std::vector<Rigid3d> world_from_board;   // initial board poses
+  // Per board pose: held under the glass (seen directly from below, through the glass from
+  // above, calib/plate_crossing.h); empty: every pose above the glass.
+  std::vector<bool> pose_below_glass;
   std::vector<CornerObservation> observations;
   int fixed_pose = -1;    // board pose held fixed (defines the world), or -1
   int fixed_camera = -1;  // camera whose cam_from_world is held fixed, or -1

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "calib/pinhole_camera.h"
+#include "calib/plate_crossing.h"
 #include "calib/refractive_camera.h"
 
 namespace footscan::internal {
@@ -57,15 +58,18 @@ class PinholeCornerCost {
 // thickness[1], assembled into calib/refractive_camera.h's plate[5]. With `on_top_surface`
 // (the back face of the board lying on the glass) the corner is taken as touching the top
 // surface: it is moved along the normal onto it, p - (n . p - offset) n, so that a change of
-// the normal never puts the contact below the glass top, where it could not be seen.
+// the normal never puts the contact below the glass top, where it could not be seen. With
+// `downward` the camera is above the glass and the corner below it (a board held under the
+// plate): the plate is turned over (calib/plate_crossing.h).
 class RefractiveCornerCost {
  public:
   RefractiveCornerCost(const Eigen::Vector2d& pixel, const Eigen::Vector3d& corner_in_board,
-                       double refractive_index, bool on_top_surface)
+                       double refractive_index, bool on_top_surface, bool downward = false)
       : pixel_(pixel),
         corner_(corner_in_board),
         refractive_index_(refractive_index),
-        on_top_surface_(on_top_surface) {}
+        on_top_surface_(on_top_surface),
+        downward_(downward) {}
 
   template <typename T>
   bool operator()(const T* intrinsics, const T* cam_from_world, const T* world_from_board,
@@ -81,7 +85,11 @@ class RefractiveCornerCost {
       const T height = unit[0] * point[0] + unit[1] * point[1] + unit[2] * point[2] - offset[0];
       for (int i = 0; i < 3; ++i) point[i] -= height * unit[i];
     }
-    const T plate[kPlateNumParams] = {normal[0], normal[1], normal[2], offset[0], thickness[0]};
+    T plate[kPlateNumParams] = {normal[0], normal[1], normal[2], offset[0], thickness[0]};
+    if (downward_) {
+      const T upright[kPlateNumParams] = {normal[0], normal[1], normal[2], offset[0], thickness[0]};
+      FlippedPlate(upright, plate);
+    }
     T projected[2];
     if (RefractiveProject(intrinsics, cam_from_world, cam_from_world + 4, plate,
                           refractive_index_, point, projected) != ProjectionStatus::kOk) {
@@ -94,10 +102,11 @@ class RefractiveCornerCost {
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& pixel,
                                      const Eigen::Vector3d& corner_in_board,
-                                     double refractive_index, bool on_top_surface) {
+                                     double refractive_index, bool on_top_surface,
+                                     bool downward = false) {
     return new ceres::AutoDiffCostFunction<RefractiveCornerCost, 2, kPinholeNumParams, kPoseSize,
-                                           kPoseSize, 3, 1, 1>(
-        new RefractiveCornerCost(pixel, corner_in_board, refractive_index, on_top_surface));
+                                           kPoseSize, 3, 1, 1>(new RefractiveCornerCost(
+        pixel, corner_in_board, refractive_index, on_top_surface, downward));
   }
 
  private:
@@ -105,6 +114,7 @@ class RefractiveCornerCost {
   Eigen::Vector3d corner_;
   double refractive_index_;
   bool on_top_surface_;
+  bool downward_;
 };
 
 }  // namespace footscan::internal

@@ -219,6 +219,81 @@ std::string CalibrationReportMarkdown(const CalibrationResult& result,
   return md;
 }
 
+namespace {
+
+// Escapes the HTML special characters of a text.
+std::string HtmlEscape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string CalibrationReportHtml(const CalibrationResult& result,
+                                  const std::vector<std::string>& images,
+                                  const CalibrationReportOptions& options) {
+  const BundleSummary& summary = result.bundle.summary;
+  std::string html = fmt::format(
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{0}</title>\n"
+      "<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}"
+      "td,th{{border:1px solid #999;padding:2px 6px;text-align:right}}"
+      "td:first-child{{text-align:left}}img{{max-width:100%;border:1px solid #ccc}}</style>\n"
+      "</head>\n<body>\n<h1>{0}</h1>\n<ul>\n",
+      HtmlEscape(options.title));
+  html += fmt::format("<li>Reprojection RMS: {:.4f} px (initial {:.4f} px)</li>\n",
+                      summary.final_rms_px, summary.initial_rms_px);
+  html += fmt::format("<li>Corners: {} used, {} dropped as outliers</li>\n",
+                      summary.num_observations, summary.num_outliers);
+  html += fmt::format("<li>Solver: {} iterations, {:.2f} s; covariance {}</li>\n</ul>\n",
+                      summary.num_iterations, summary.solve_time_s,
+                      HtmlEscape(summary.covariance_ok ? "ok" : summary.covariance_message));
+  html += "<h2>Cameras</h2>\n<table>\n<tr><th>camera</th><th>id</th><th>role</th><th>size</th>"
+          "<th>corners</th><th>outliers</th><th>RMS px</th><th>fx</th><th>fy</th><th>cx</th>"
+          "<th>cy</th><th>k1</th><th>k2</th></tr>\n";
+  for (size_t c = 0; c < result.rig.cameras.size(); ++c) {
+    const RigCamera& camera = result.rig.cameras[c];
+    const BundleCameraSummary& s = summary.cameras.at(c);
+    const BrownConradyIntrinsics& k = camera.intrinsics;
+    const auto& sd = s.intrinsics_stddev;
+    html += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}x{}</td><td>{}</td><td>{}</td><td>{:.3f}</td>"
+        "<td>{:.2f} &plusmn; {:.2f}</td><td>{:.2f} &plusmn; {:.2f}</td><td>{:.2f} &plusmn; {:.2f}</td>"
+        "<td>{:.2f} &plusmn; {:.2f}</td><td>{:.4f}</td><td>{:.4f}</td></tr>\n",
+        HtmlEscape(camera.name), camera.id, CameraRoleName(camera.role), camera.width,
+        camera.height, s.num_observations, s.num_outliers, s.rms_px, k.fx, sd[0], k.fy, sd[1],
+        k.cx, sd[2], k.cy, sd[3], k.k1, k.k2);
+  }
+  html += "</table>\n<h2>Glass plate</h2>\n";
+  if (result.rig.plate) {
+    const GlassPlate& plate = *result.rig.plate;
+    html += fmt::format("<ul>\n<li>Normal: ({:.5f}, {:.5f}, {:.5f}) &plusmn; {:.4f}&deg;</li>\n",
+                        plate.normal.x(), plate.normal.y(), plate.normal.z(),
+                        summary.plate_normal_stddev_rad * 180.0 / M_PI);
+    html += fmt::format("<li>Thickness: {:.3f} &plusmn; {:.3f} mm; offset {:.4f} m (held); index {} "
+                        "(fixed)</li>\n</ul>\n",
+                        plate.thickness_m * 1e3, summary.plate_thickness_stddev_m * 1e3,
+                        plate.offset_m, plate.refractive_index);
+  } else {
+    html += "<p>No plate (plain image set).</p>\n";
+  }
+  html += "<h2>Pictures</h2>\n";
+  for (const std::string& image : images) {
+    html += fmt::format("<figure><img src=\"{0}\" alt=\"{0}\"><figcaption>{0}</figcaption></figure>\n",
+                        HtmlEscape(image));
+  }
+  html += "</body>\n</html>\n";
+  return html;
+}
+
 std::vector<std::filesystem::path> WriteCalibrationReport(const CalibrationResult& result,
                                                           const std::filesystem::path& folder,
                                                           const CalibrationReportOptions& options) {
@@ -241,6 +316,8 @@ std::vector<std::filesystem::path> WriteCalibrationReport(const CalibrationResul
   write("residual_histogram.png", DrawResidualHistogram(result, options));
   WriteFileAtomic(folder / "report.md", CalibrationReportMarkdown(result, images, options));
   written.push_back(folder / "report.md");
+  WriteFileAtomic(folder / "report.html", CalibrationReportHtml(result, images, options));
+  written.push_back(folder / "report.html");
   return written;
 }
 

@@ -7,6 +7,8 @@
 //                           `coverage_cell_px` image pixels; blue few, red many; grey none)
 //   residual_histogram.png  histogram of the residual lengths of the inliers of all cameras
 //   report.md               overall figures, one table row per camera, the plate, the images
+//   report.html             the same summary as a standalone HTML page, the PNGs embedded by
+//                           relative path (<img src="name.png">)
 // The per-camera pictures have the camera's image size scaled down to at most
 // `max_plot_width_px` wide (ReportPlotSize). Every file is written atomically.
 #pragma once
@@ -49,7 +51,12 @@ std::string CalibrationReportMarkdown(const CalibrationResult& result,
                                       const std::vector<std::string>& images,
                                       const CalibrationReportOptions& options);
 
-// Writes all pictures and report.md into `folder` (created). Returns the files written.
+// The same summary as an HTML page; `images` are embedded by relative path.
+std::string CalibrationReportHtml(const CalibrationResult& result,
+                                  const std::vector<std::string>& images,
+                                  const CalibrationReportOptions& options);
+
+// Writes all pictures, report.md and report.html into `folder` (created). Returns the files written.
 // Throws IoError if a file cannot be written.
 std::vector<std::filesystem::path> WriteCalibrationReport(
     const CalibrationResult& result, const std::filesystem::path& folder,

@@ -57,7 +57,7 @@ TEST(CalibrationReportFolderTest, WritesEveryFileAsPngOfTheExpectedSize) {
   ASSERT_EQ(result.rig.cameras.size(), 2u);
   const std::filesystem::path folder = TempFolder("all");
   const std::vector<std::filesystem::path> files = WriteCalibrationReport(result, folder);
-  EXPECT_EQ(files.size(), 2u * 2u + 2u);
+  EXPECT_EQ(files.size(), 2u * 2u + 3u);
   for (const RigCamera& camera : result.rig.cameras) {
     for (const std::string suffix : {"_residuals.png", "_coverage.png"}) {
       const std::filesystem::path path = folder / (camera.name + suffix);
@@ -80,7 +80,45 @@ TEST(CalibrationReportFolderTest, WritesEveryFileAsPngOfTheExpectedSize) {
     ++entries;
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
   }
-  EXPECT_EQ(entries, 6);
+  EXPECT_EQ(entries, 7);
+}
+
+TEST(CalibrationReportFolderTest, HtmlEmbedsEveryPictureByRelativePath) {
+  const CalibrationResult& result = StereoResult();
+  const std::filesystem::path folder = TempFolder("html");
+  WriteCalibrationReport(result, folder);
+  std::ifstream in(folder / "report.html");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string html = text.str();
+  ASSERT_FALSE(html.empty());
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(html.find("</html>"), std::string::npos);
+  // One table row per camera (plus the header row), named.
+  size_t rows = 0;
+  for (size_t at = html.find("<tr>"); at != std::string::npos; at = html.find("<tr>", at + 1)) ++rows;
+  EXPECT_EQ(rows, result.rig.cameras.size() + 1);
+  for (const RigCamera& camera : result.rig.cameras) {
+    EXPECT_NE(html.find("<td>" + camera.name + "</td>"), std::string::npos) << camera.name;
+  }
+  // Every PNG of the folder is embedded by its relative name, and every embedded file exists.
+  int embedded = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    if (entry.path().extension() != ".png") continue;
+    const std::string name = entry.path().filename().string();
+    EXPECT_NE(html.find("<img src=\"" + name + "\""), std::string::npos) << name;
+    ++embedded;
+  }
+  EXPECT_EQ(embedded, 5);
+  for (size_t at = html.find("<img src=\""); at != std::string::npos;
+       at = html.find("<img src=\"", at + 1)) {
+    const size_t begin = at + 10;
+    const std::string name = html.substr(begin, html.find('"', begin) - begin);
+    EXPECT_TRUE(std::filesystem::exists(folder / name)) << name;
+    EXPECT_EQ(name.find('/'), std::string::npos) << name;
+  }
+  EXPECT_NE(html.find(fmt::format("{:.4f} px", result.bundle.summary.final_rms_px)), std::string::npos);
+  EXPECT_NE(html.find("No plate"), std::string::npos);
 }
 
 TEST(CalibrationReportFolderTest, MarkdownHasOneRowPerCamera) {

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "calib/plate_crossing.h"
 #include "calib/view_graph.h"
 #include "core/error.h"
 #include "core/logging.h"
@@ -73,13 +74,28 @@ CameraInit InitializeCamera(const CalibrationData& data, int camera_index,
     for (int i = 0; i < 5; ++i) distortion.at<double>(i) = coefficients[i];
     flags |= cv::CALIB_USE_INTRINSIC_GUESS;
   }
+  // Zhang's method on at most init_max_views views spread over the sequence (its dense solve
+  // grows with the cube of the views), then every view's pose by PnP with those intrinsics.
+  const size_t num_init = std::min<size_t>(views.size(), options.init_max_views);
+  std::vector<std::vector<cv::Point3f>> init_object;
+  std::vector<std::vector<cv::Point2f>> init_image;
+  for (size_t k = 0; k < num_init; ++k) {
+    const size_t v = k * views.size() / num_init;
+    init_object.push_back(object_points[v]);
+    init_image.push_back(image_points[v]);
+  }
   std::vector<cv::Mat> rvecs;
   std::vector<cv::Mat> tvecs;
   CameraInit init;
   try {
-    init.rms_px = cv::calibrateCamera(object_points, image_points,
+    init.rms_px = cv::calibrateCamera(init_object, init_image,
                                       cv::Size(camera.width, camera.height), camera_matrix,
                                       distortion, rvecs, tvecs, flags);
+    rvecs.resize(views.size());
+    tvecs.resize(views.size());
+    for (size_t v = 0; v < views.size(); ++v) {
+      cv::solvePnP(object_points[v], image_points[v], camera_matrix, distortion, rvecs[v], tvecs[v]);
+    }
   } catch (const cv::Exception& error) {
     throw NumericalError(fmt::format("calibration: initial intrinsics of camera \"{}\" failed "
                                      "({} views): {}; add views with the board tilted",
@@ -124,6 +140,7 @@ void CalibrateOptions::Check() const {
   OptionChecker check("CalibrateOptions");
   check.GreaterEqual("world_frame_index", world_frame_index, 0);
   check.InRange("init_fix_k3", init_fix_k3, 0, 1);
+  check.GreaterEqual("init_max_views", init_max_views, 3);
 }
 
 CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptions& options,
@@ -173,6 +190,18 @@ CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptio
   input.world_from_board.resize(data.num_frames);
   for (int f = 0; f < data.num_frames; ++f) {
     input.world_from_board[f] = graph.world_from_board[f].value_or(Rigid3d::Identity());
+  }
+  if (input.plate && options.world == WorldFrame::kBoardOnGlass) {
+    // Boards held under the glass (their initial centre below the plate's middle) are seen
+    // through the glass from above; the initial poses are within millimetres.
+    const Eigen::Vector3d center(0.5 * data.board.PatternWidth(), 0.5 * data.board.PatternHeight(),
+                                 0.5 * data.board.Thickness());
+    input.pose_below_glass.resize(data.num_frames);
+    for (int f = 0; f < data.num_frames; ++f) {
+      input.pose_below_glass[f] =
+          graph.world_from_board[f] && f != input.fixed_pose &&
+          BelowGlassMiddle(*input.plate, *graph.world_from_board[f] * center);
+    }
   }
   for (const CalibrationView& view : data.views) {
     for (size_t i = 0; i < view.detection.size(); ++i) {

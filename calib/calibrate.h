@@ -52,6 +52,7 @@ struct CalibrateOptions {
   double world_board_yaw_rad = 0.0;                                  // its yaw about +z, rad
   bool use_given_intrinsics = true;  // start from the cameras' intrinsics when fx > 0
   int init_fix_k3 = 1;               // 1: hold k3 = 0 in the initial calibrateCamera
+  int init_max_views = 30;           // views per camera for the initial calibrateCamera, >= 3
 
   void Check() const;
 };

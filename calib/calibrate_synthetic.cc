@@ -1,8 +1,10 @@
 #include "calib/calibrate_synthetic.h"
 
 #include <cmath>
+#include <optional>
 #include <random>
 
+#include "calib/plate_crossing.h"
 #include "core/error.h"
 #include "core/options.h"
 
@@ -44,6 +46,84 @@ bool FacesCamera(const Rigid3d& world_from_board, BoardFace face, const Eigen::V
   return outward.dot(to_camera) > std::cos(max_view_angle_rad);
 }
 
+
+// The corners of both faces of a board at `pose`, in the world.
+std::vector<Eigen::Vector3d> OutlineInWorld(const BoardDefinition& board, const Rigid3d& pose) {
+  std::vector<Eigen::Vector3d> outline;
+  for (double x : {0.0, board.PatternWidth()}) {
+    for (double y : {0.0, board.PatternHeight()}) {
+      for (double z : {0.0, board.Thickness()}) outline.push_back(pose * Eigen::Vector3d(x, y, z));
+    }
+  }
+  return outline;
+}
+
+// A board held above the glass, facing a camera chosen at random (the front face to a camera
+// above, the back face to one below) within max_tilt_deg, so that every camera gets
+// well-conditioned views; nullopt if a corner comes too close to the glass.
+std::optional<Rigid3d> HeldPose(const Rig& truth, const BoardDefinition& board,
+                                const SyntheticCalibrationOptions& options, std::mt19937_64& random) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const RigCamera& target = truth.cameras[random() % truth.cameras.size()];
+  Eigen::Vector3d center((2 * unit(random) - 1) * options.half_range_x_m,
+                         (2 * unit(random) - 1) * options.half_range_y_m,
+                         options.min_height_m + unit(random) * (options.max_height_m - options.min_height_m));
+  if (target.role == CameraRole::kAbove && unit(random) < options.fill_fraction) {
+    // On the ray of a random pixel, so that the board lands anywhere in the image.
+    const Eigen::Vector2d pixel(unit(random) * (target.width - 1), unit(random) * (target.height - 1));
+    const std::optional<Eigen::Vector3d> ray = target.Pinhole().UnprojectToCam(pixel);
+    if (!ray) return std::nullopt;
+    const double distance = options.fill_min_distance_m +
+                            unit(random) * (options.fill_max_distance_m - options.fill_min_distance_m);
+    center = target.cam_from_world.Inverse() * (distance * ray->normalized());
+  }
+  const Eigen::Vector3d to_camera = (target.center_in_world() - center).normalized();
+  const Eigen::Vector3d z_axis = target.role == CameraRole::kAbove ? -to_camera : to_camera;
+  const Rigid3d pose = HeldBoardPose(board, center, Perturb(z_axis, options.max_tilt_deg * kDegree, random),
+                                     unit(random) * 2 * M_PI);
+  for (const Eigen::Vector3d& corner : OutlineInWorld(board, pose)) {
+    if (corner.z() <= options.min_height_m) return std::nullopt;
+  }
+  return pose;
+}
+
+// A board held under the glass, front face up, its normal halfway between the vertical and a
+// camera above chosen at random (so that both it and the cameras below see a face), tilted at
+// random by up to below_max_tilt_deg; nullopt if a corner comes too close to the glass.
+std::optional<Rigid3d> BelowGlassPose(const Rig& truth, const BoardDefinition& board,
+                                      const SyntheticCalibrationOptions& options,
+                                      std::mt19937_64& random) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<const RigCamera*> above;
+  for (const RigCamera& camera : truth.cameras) {
+    if (camera.role == CameraRole::kAbove) above.push_back(&camera);
+  }
+  if (above.empty()) return std::nullopt;
+  const double bottom = truth.plate->offset_m - truth.plate->thickness_m;
+  const Eigen::Vector3d center((2 * unit(random) - 1) * options.half_range_x_m,
+                               (2 * unit(random) - 1) * options.half_range_y_m,
+                               bottom - options.below_min_gap_m -
+                                   unit(random) * (options.below_max_depth_m - options.below_min_gap_m));
+  const RigCamera& target = *above[random() % above.size()];
+  const Eigen::Vector3d up = ((target.center_in_world() - center).normalized() + Eigen::Vector3d::UnitZ()).normalized();
+  const Rigid3d pose = HeldBoardPose(board, center, Perturb(-up, options.below_max_tilt_deg * kDegree, random),
+                                     unit(random) * 2 * M_PI);
+  for (const Eigen::Vector3d& corner : OutlineInWorld(board, pose)) {
+    if (corner.z() >= bottom - options.below_min_gap_m) return std::nullopt;
+  }
+  return pose;
+}
+
+// Whether the line from a camera above to a point under the glass meets the top surface
+// `margin` inside the plate's extent (the refracted ray enters within millimetres of it).
+bool EntersGlass(const GlassPlate& plate, const Eigen::Vector3d& camera, const Eigen::Vector3d& point,
+                 double margin) {
+  const double s = (camera.z() - plate.offset_m) / (camera.z() - point.z());
+  const Eigen::Vector3d entry = camera + s * (point - camera);
+  return std::abs(entry.x()) <= 0.5 * plate.size_x_m - margin &&
+         std::abs(entry.y()) <= 0.5 * plate.size_y_m - margin;
+}
+
 }  // namespace
 
 void SyntheticCalibrationOptions::Check() const {
@@ -54,6 +134,14 @@ void SyntheticCalibrationOptions::Check() const {
   check.InRange("max_view_angle_deg", max_view_angle_deg, 1.0, 89.0);
   check.Greater("min_height_m", min_height_m, 0.0);
   check.Greater("max_height_m", max_height_m, min_height_m);
+  check.InRange("fill_fraction", fill_fraction, 0.0, 1.0);
+  check.Greater("fill_min_distance_m", fill_min_distance_m, 0.0);
+  check.Greater("fill_max_distance_m", fill_max_distance_m, fill_min_distance_m);
+  check.InRange("below_fraction", below_fraction, 0.0, 0.95);
+  check.Greater("below_min_gap_m", below_min_gap_m, 0.0);
+  check.Greater("below_max_depth_m", below_max_depth_m, below_min_gap_m);
+  check.InRange("below_max_tilt_deg", below_max_tilt_deg, 0.0, 80.0);
+  check.GreaterEqual("glass_margin_m", glass_margin_m, 0.0);
   check.GreaterEqual("min_corners", min_corners, 4);
   check.GreaterEqual("margin_px", margin_px, 0.0);
 }
@@ -83,26 +171,10 @@ SyntheticCalibration MakeSyntheticCalibration(const Rig& truth, const BoardDefin
   SyntheticCalibration result;
   result.world_from_board.push_back(BoardLyingOnGlass(board, Eigen::Vector2d::Zero(), 0.0));
   while (static_cast<int>(result.world_from_board.size()) < options.num_poses) {
-    const Eigen::Vector3d center((2 * unit(random) - 1) * options.half_range_x_m,
-                                 (2 * unit(random) - 1) * options.half_range_y_m,
-                                 options.min_height_m + unit(random) * (options.max_height_m - options.min_height_m));
-    // Face a camera chosen at random (the front face to a camera above, the back face to one
-    // below), within max_tilt_deg, so that every camera gets well-conditioned views.
-    const RigCamera& target = truth.cameras[random() % truth.cameras.size()];
-    const Eigen::Vector3d to_camera = (target.center_in_world() - center).normalized();
-    const Eigen::Vector3d z_axis = target.role == CameraRole::kAbove ? -to_camera : to_camera;
-    const Rigid3d pose = HeldBoardPose(board, center, Perturb(z_axis, options.max_tilt_deg * kDegree, random),
-                                       unit(random) * 2 * M_PI);
-    bool above_glass = true;
-    for (const Eigen::Vector3d& corner : {Eigen::Vector3d(0, 0, 0),
-                                          Eigen::Vector3d(board.PatternWidth(), 0, 0),
-                                          Eigen::Vector3d(0, board.PatternHeight(), 0),
-                                          Eigen::Vector3d(board.PatternWidth(), board.PatternHeight(), 0)}) {
-      for (double z : {0.0, board.Thickness()}) {
-        above_glass = above_glass && (pose * (corner + Eigen::Vector3d(0, 0, z))).z() > options.min_height_m;
-      }
-    }
-    if (above_glass) result.world_from_board.push_back(pose);
+    const bool below = truth.plate && unit(random) < options.below_fraction;
+    const std::optional<Rigid3d> pose =
+        below ? BelowGlassPose(truth, board, options, random) : HeldPose(truth, board, options, random);
+    if (pose) result.world_from_board.push_back(*pose);
   }
   CalibrationData& data = result.data;
   data.board = board;
@@ -134,8 +206,15 @@ SyntheticCalibration MakeSyntheticCalibration(const Rig& truth, const BoardDefin
         CalibrationView view{static_cast<int>(c), f, BoardDetection{face, {}, {}}};
         double view_sum2 = 0.0;
         for (size_t i = 0; i < corners.size(); ++i) {
-          const ProjectionResult projected = truth.Project(camera.id, world_from_board * corners[i]);
+          const Eigen::Vector3d point = world_from_board * corners[i];
+          const ProjectionResult projected =
+              ProjectAcrossPlate(camera, truth.plate ? &*truth.plate : nullptr, point);
           if (!projected.ok() || !pinhole.InImage(projected.pixel, options.margin_px)) continue;
+          if (camera.role == CameraRole::kAbove && truth.plate &&
+              BelowGlassMiddle(*truth.plate, point) &&
+              !EntersGlass(*truth.plate, camera.center_in_world(), point, options.glass_margin_m)) {
+            continue;
+          }
           const Eigen::Vector2d offset(noise(random), noise(random));
           view_sum2 += offset.squaredNorm();
           view.detection.corner_ids.push_back(static_cast<int>(i));

@@ -55,8 +55,9 @@ void CalibSceneOptions::Check() const {
   check.GreaterEqual("max_attempts", max_attempts, 1);
   check.That("glass_board", glass_board.id, !glass_poses || glass_board.double_sided.has_value(),
              "must be double-sided to be seen from above and below");
-  check.That("glass_board", glass_board.id, glass_board.id != moving_board.id,
-             "must have another id than moving_board");
+  check.That("glass_board", glass_board.id,
+             glass_board.id != moving_board.id || glass_board == moving_board,
+             "must have another id than moving_board, or be the same board");
 }
 
 const BoardDefinition& CalibScene::Board(const std::string& id) const {
@@ -141,7 +142,9 @@ CalibScene MakeCalibScene(const Rig& rig, const CalibSceneOptions& options) {
   options.Check();
   CalibScene scene;
   scene.boards = {options.moving_board};
-  if (options.glass_poses) scene.boards.push_back(options.glass_board);
+  if (options.glass_poses && options.glass_board.id != options.moving_board.id) {
+    scene.boards.push_back(options.glass_board);
+  }
   std::mt19937_64 rng(options.seed * 0x2545F4914F6CDD1Dull + 5);
   for (int k = 0; k < options.moving_poses; ++k) {
     const RigCamera& camera = rig.cameras[k % rig.cameras.size()];

@@ -59,7 +59,7 @@ struct BoardSighting {
 };
 
 struct CalibScene {
-  std::vector<BoardDefinition> boards;  // moving board first, then the glass board
+  std::vector<BoardDefinition> boards;  // moving board first, then the glass board (if another)
   std::vector<CalibBoardPose> poses;    // one per frameset
   std::vector<BoardSighting> sightings;  // ground truth of the full-board views
   const BoardDefinition& Board(const std::string& id) const;

@@ -51,7 +51,7 @@ std::filesystem::path ReportFolder(const CalibrateArguments& args) {
   return output.parent_path() / (output.stem().string() + "_report");
 }
 
-// Writes the report folder (pictures, report.md, OpenCV YAML and COLMAP exports), then the
+// Writes the report folder (pictures, report.md, report.html, OpenCV YAML and COLMAP exports), then the
 // rig file last: a failure anywhere leaves no rig file behind, and every file is atomic.
 std::filesystem::path WriteOutputs(const CalibrateArguments& args, const CalibrationResult& result) {
   const std::filesystem::path report = ReportFolder(args);
@@ -163,7 +163,7 @@ void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
   calibrate->add_option("-o,--output", args->output, "Rig file to write (JSON)")->required();
   calibrate->add_option("--name", args->name, "Rig name");
   calibrate->add_option("--report", args->report,
-                        "Report folder (pictures, report.md, OpenCV/COLMAP exports); "
+                        "Report folder (pictures, report.md, report.html, OpenCV/COLMAP exports); "
                         "default: <output stem>_report beside the output");
   calibrate->callback([args, &global] {
     if (args->session.empty() && args->images.empty()) {
