@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "core/error.h"
 #include "core/logging.h"
@@ -170,15 +171,66 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
     return Eigen::Vector3d(world_from_cam * Eigen::Vector3d(xy.x(), xy.y(), 1.0)).normalized();
   };
 
+  // Pass 1: one ray through every pixel centre (ground truth, and the class of what it sees).
+  // A pixel whose centre and four neighbours' centres all see the background through the same
+  // number of glass passes sees only background: the 4 neighbour centres span a diamond that
+  // contains the pixel's footprint, and a straight edge entering the footprint would contain
+  // one of the diamond's corners. Such pixels take the background radiance without sampling.
+  constexpr uint8_t kHitSomething = 255;
+  cv::Mat1b centre_class(height, width, kHitSomething);  // else: glass passes of a miss
+  // What a miss returns (SceneTracer::Radiance): the room, through the plate at most once.
+  const double background_radiance[2] = {
+      tracer.scene().background_radiance,
+      tracer.scene().background_radiance * tracer.scene().glass_transmittance};
+  ParallelForRange(0, static_cast<size_t>(height), [&](size_t row_begin, size_t row_end) {
+    for (int y = static_cast<int>(row_begin); y < static_cast<int>(row_end); ++y) {
+      TraceInPackets(
+          embree, tracer, width,
+          [&](int x, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
+            *origin = center;
+            *direction = direction_at(x, y);
+          },
+          [&](int x, const PathHit& path) {
+            if (options.ground_truth || options.hit_ids) {
+              StoreGroundTruth(embree, path, x, y, options, &render);
+            }
+            if (!path.hit.hit() && path.glass_passes < 2) {
+              centre_class(y, x) = static_cast<uint8_t>(path.glass_passes);
+            }
+          });
+    }
+    counters->primary_rays += static_cast<size_t>(row_end - row_begin) * width;
+  }, /*grain=*/2);
+  auto only_background = [&](int x, int y) {
+    const uint8_t c = centre_class(y, x);
+    if (c == kHitSomething) return false;
+    if (x > 0 && centre_class(y, x - 1) != c) return false;
+    if (x + 1 < width && centre_class(y, x + 1) != c) return false;
+    if (y > 0 && centre_class(y - 1, x) != c) return false;
+    return y + 1 >= height || centre_class(y + 1, x) == c;
+  };
+
+  // Pass 2: the stratified samples of every other pixel.
   ParallelForRange(0, static_cast<size_t>(height), [&](size_t row_begin, size_t row_end) {
     size_t shadow_rays = 0, primary_rays = 0;
+    std::vector<int> sampled;
+    sampled.reserve(static_cast<size_t>(width));
     for (int y = static_cast<int>(row_begin); y < static_cast<int>(row_end); ++y) {
       float* out = signal[y];
+      sampled.clear();
+      for (int x = 0; x < width; ++x) {
+        if (only_background(x, y)) {
+          out[x] = static_cast<float>(options.sensor.gain_dn * background_radiance[centre_class(y, x)]);
+        } else {
+          sampled.push_back(x);
+        }
+      }
+      const int count = static_cast<int>(sampled.size()) * samples;
       // Stratified jittered samples: sample s of pixel x at cell (s % n, s / n).
       TraceInPackets(
-          embree, tracer, width * samples,
+          embree, tracer, count,
           [&](int i, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
-            const int x = i / samples, s = i % samples;
+            const int x = sampled[static_cast<size_t>(i / samples)], s = i % samples;
             const uint64_t key = render_random::Hash(
                 camera_seed, static_cast<uint64_t>(y) * width + x, static_cast<uint64_t>(s));
             const double jx = render_random::UnitDouble(render_random::Mix(key));
@@ -188,21 +240,10 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
                                       y - 0.5 + (s / n + jy) * inverse_n);
           },
           [&](int i, const PathHit& path) {
-            out[i / samples] += static_cast<float>(gain * tracer.Radiance(path, &shadow_rays));
+            out[sampled[static_cast<size_t>(i / samples)]] +=
+                static_cast<float>(gain * tracer.Radiance(path, &shadow_rays));
           });
-      primary_rays += static_cast<size_t>(width) * samples;
-      if (options.ground_truth || options.hit_ids) {
-        TraceInPackets(
-            embree, tracer, width,
-            [&](int x, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
-              *origin = center;
-              *direction = direction_at(x, y);
-            },
-            [&](int x, const PathHit& path) {
-              StoreGroundTruth(embree, path, x, y, options, &render);
-            });
-        primary_rays += static_cast<size_t>(width);
-      }
+      primary_rays += static_cast<size_t>(count);
     }
     counters->primary_rays += primary_rays;
     counters->shadow_rays += shadow_rays;
