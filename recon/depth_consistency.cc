@@ -72,9 +72,11 @@ Verdict Judge(const Rig& rig, const DepthMap& own, const DepthSample& sample, co
   const ProjectionResult back =
       rig.Project(own.camera_id, OntoTop(rig, y.point_in_world.cast<double>()));
   if (!back.ok()) return Verdict::kCannotJudge;
+  // A sample j sees at a grazing angle may reproject far from X's pixel although both lie on
+  // one surface: that is no evidence either way.
   return (back.pixel - sample.pixel.cast<double>()).norm() <= options.max_reprojection_px
              ? Verdict::kAgree
-             : Verdict::kDisagree;
+             : Verdict::kCannotJudge;
 }
 
 }  // namespace

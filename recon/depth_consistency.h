@@ -5,7 +5,7 @@
 // the exact rig model (Rig::Project, refractive under the glass) and compared with j's sample Y
 // at that pixel, along j's ray (origin o, unit direction d): t_X = (X - o) . d, t_Y = (Y - o) . d.
 //   |t_X - t_Y| <= tolerance and Y reprojects into i's camera within max_reprojection_px of X's
-//                 pixel: j agrees;
+//                 pixel: j agrees (if Y reprojects further, j cannot judge: a grazing view);
 //   t_X < t_Y - tolerance: X would float in the free space j sees in front of its surface: j
 //                 disagrees;
 //   t_X > t_Y + tolerance: X is hidden behind j's surface: j cannot judge (occlusion);

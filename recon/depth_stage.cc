@@ -27,10 +27,12 @@ std::string DepthStageSummary::FullReport() const {
   for (const PodDepthSummary& pod : pods) {
     report += fmt::format(
         "  {}: cameras {}/{}, roi {}x{}, disparities {}+{}, {} mask px, {} matched, {} samples; "
-        "rectify {:.3f} s, sgbm {:.3f} s, refine {:.3f} s, triangulate {:.3f} s{}\n",
+        "rejected: {} outside, {} other mask, {} ray gap, {} volume; "
+        "rectify {:.3f} s, range {:.3f} s, sgbm {:.3f} s, refine {:.3f} s, triangulate {:.3f} s{}\n",
         pod.pod, pod.ref_camera, pod.other_camera, pod.roi_width, pod.roi_height,
         pod.min_disparity, pod.num_disparities, pod.mask_pixels, pod.matched_pixels, pod.samples,
-        pod.rectify_seconds, pod.sgbm_seconds, pod.refine_seconds, pod.triangulate_seconds,
+        pod.rejected.outside, pod.rejected.other_mask, pod.rejected.ray_gap, pod.rejected.volume,
+        pod.rectify_seconds, pod.range_seconds, pod.sgbm_seconds, pod.refine_seconds, pod.triangulate_seconds,
         pod.note.empty() ? "" : " (" + pod.note + ")");
   }
   if (consistency.input_samples > 0) report += "  consistency: " + consistency.BriefReport() + "\n";

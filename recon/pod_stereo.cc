@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -75,14 +74,6 @@ bool ClosestParameters(const WorldRay& a, const WorldRay& b, double* ta, double*
   return *ta > 0.0 && *tb > 0.0;
 }
 
-struct GridSample {
-  bool valid = false;
-  double t = 0.0;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();
-  WorldRay ray;
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
-  float confidence = 0.f;
-};
 
 }  // namespace
 
@@ -134,23 +125,44 @@ PodDepthResult PodStereo::Compute(const PodImages& images) const {
   const int x0 = std::max(0, box.x - margin), y0 = std::max(0, box.y - margin);
   const int x1 = std::min(rect_.width, box.x + box.width + margin);
   const int y1 = std::min(rect_.height, box.y + box.height + margin);
-  const int num_disparities = rect_.max_disparity - rect_.min_disparity;
-  const int pad = num_disparities + 2 * options_.match.zncc_window_px;
-  const int crop_x = x0 - pad, width = x1 - crop_x, height = y1 - y0;
   summary.roi_width = x1 - x0;
-  summary.roi_height = height;
-  summary.min_disparity = rect_.min_disparity;
-  summary.num_disparities = num_disparities;
-  const cv::Mat left = RemapCrop(ToCvMat(images.ref_image), rect_.views[0], crop_x, y0, width,
-                                 height, cv::INTER_LINEAR);
-  const cv::Mat right = RemapCrop(ToCvMat(images.other_image), rect_.views[1],
-                                  crop_x - rect_.min_disparity, y0, width, height,
-                                  cv::INTER_LINEAR);
-  cv::Mat mask = full_mask(cv::Rect(x0, y0, x1 - x0, height)).clone();
-  cv::Mat crop_mask(height, width, CV_8UC1, cv::Scalar(0));
-  mask.copyTo(crop_mask(cv::Rect(x0 - crop_x, 0, x1 - x0, height)));
-  summary.mask_pixels = static_cast<size_t>(cv::countNonZero(crop_mask));
+  summary.roi_height = y1 - y0;
+  const cv::Mat ref_full = ToCvMat(images.ref_image), other_full = ToCvMat(images.other_image);
+  // Crops for disparities [min_disparity, min_disparity + num_disparities): the left crop
+  // starts `pad` columns before the ROI (SGBM leaves its first columns unmatched), the right
+  // crop is shifted by min_disparity so that the matcher searches [0, num_disparities).
+  int min_disparity = rect_.min_disparity;
+  int num_disparities = rect_.max_disparity - rect_.min_disparity;
+  int crop_x = 0, width = 0;
+  const int height = y1 - y0;
+  cv::Mat left, right, crop_mask;
+  const auto make_crops = [&]() {
+    const int pad = num_disparities + 2 * options_.match.zncc_window_px;
+    crop_x = x0 - pad;
+    width = x1 - crop_x;
+    left = RemapCrop(ref_full, rect_.views[0], crop_x, y0, width, height, cv::INTER_LINEAR);
+    right = RemapCrop(other_full, rect_.views[1], crop_x - min_disparity, y0, width, height,
+                      cv::INTER_LINEAR);
+    crop_mask = cv::Mat(height, width, CV_8UC1, cv::Scalar(0));
+    full_mask(cv::Rect(x0, y0, x1 - x0, height))
+        .copyTo(crop_mask(cv::Rect(x0 - crop_x, 0, x1 - x0, height)));
+  };
+  make_crops();
   summary.rectify_seconds = Seconds(start);
+  start = Clock::now();
+  const std::optional<DisparityRange> disparity_range =
+      EstimateDisparityRange(left, right, crop_mask, num_disparities, options_.match);
+  summary.range_seconds = Seconds(start);
+  start = Clock::now();
+  if (disparity_range) {
+    min_disparity += disparity_range->first;
+    num_disparities = disparity_range->last - disparity_range->first;
+    make_crops();
+  }
+  summary.min_disparity = min_disparity;
+  summary.num_disparities = num_disparities;
+  summary.mask_pixels = static_cast<size_t>(cv::countNonZero(crop_mask));
+  summary.rectify_seconds += Seconds(start);
 
   const DisparityResult match =
       MatchRectifiedPair(left, right, crop_mask, num_disparities, options_.match);
@@ -159,25 +171,37 @@ PodDepthResult PodStereo::Compute(const PodImages& images) const {
 
   start = Clock::now();
   const cv::Mat other_mask = images.other_mask.empty() ? cv::Mat() : ToCvMat(images.other_mask);
-  std::vector<GridSample> grid(static_cast<size_t>(width) * height);
-  std::atomic<size_t> matched{0};
+  // Per ROI row: its samples, their distance from the reference (virtual) centre for the
+  // normals' depth-jump test, and the ROI grid's index into the row.
+  const int roi_width = x1 - x0;
+  std::vector<std::vector<DepthSample>> rows(static_cast<size_t>(height));
+  std::vector<std::vector<float>> ranges(static_cast<size_t>(height));
+  cv::Mat1i index(height, roi_width, -1);
+  std::vector<PodRejections> rejections(static_cast<size_t>(height));
+  const Eigen::Vector3d center = rect_.views[0].center_in_world;
   ParallelFor(0, static_cast<size_t>(height), [&](size_t row) {
     const int i = static_cast<int>(row);
     const int y = y0 + i;
-    for (int j = x0 - crop_x; j < width; ++j) {
+    PodRejections& rejected = rejections[row];
+    for (int c = 0; c < roi_width; ++c) {
+      const int j = c + x0 - crop_x;
       const float d = match.disparity(i, j);
       if (std::isnan(d)) continue;
-      ++matched;
-      const int x_ref = crop_x + j;
-      const double x_other = x_ref - (rect_.min_disparity + static_cast<double>(d));
+      ++rejected.matched;
+      const int x_ref = x0 + c;
+      const double x_other = x_ref - (min_disparity + static_cast<double>(d));
       const std::optional<Eigen::Vector2d> ref_pixel = LookupMap(rect_.views[0], x_ref, y);
       const std::optional<Eigen::Vector2d> other_pixel = LookupMap(rect_.views[1], x_other, y);
-      if (!ref_pixel || !other_pixel) continue;
+      if (!ref_pixel || !other_pixel) {
+        ++rejected.outside;
+        continue;
+      }
       if (!other_mask.empty()) {
         const int u = static_cast<int>(std::lround(other_pixel->x()));
         const int v = static_cast<int>(std::lround(other_pixel->y()));
         if (u < 0 || v < 0 || u >= other_mask.cols || v >= other_mask.rows ||
             other_mask.at<uint8_t>(v, u) == 0) {
+          ++rejected.other_mask;
           continue;
         }
       }
@@ -185,57 +209,71 @@ PodDepthResult PodStereo::Compute(const PodImages& images) const {
       const std::optional<WorldRay> other_ray = other_model_.Ray(*other_pixel);
       double t_ref = 0.0, t_other = 0.0;
       if (!ref_ray || !other_ray || !ClosestParameters(*ref_ray, *other_ray, &t_ref, &t_other)) {
+        ++rejected.outside;
         continue;
       }
       const Eigen::Vector3d point = ref_ray->origin + t_ref * ref_ray->direction;
       const Eigen::Vector3d other_point = other_ray->origin + t_other * other_ray->direction;
-      if ((point - other_point).norm() > options_.max_ray_gap_m) continue;
-      if (!volume_.Contains(point, options_.volume_margin_m)) continue;
-      GridSample& sample = grid[static_cast<size_t>(i) * width + j];
-      sample.valid = true;
-      sample.t = t_ref;
-      sample.point = point;
-      sample.ray = *ref_ray;
-      sample.pixel = *ref_pixel;
+      if ((point - other_point).norm() > options_.max_ray_gap_m) {
+        ++rejected.ray_gap;
+        continue;
+      }
+      if (!volume_.Contains(point, options_.volume_margin_m)) {
+        ++rejected.volume;
+        continue;
+      }
+      DepthSample sample;
+      sample.point_in_world = point.cast<float>();
+      sample.ray_origin_in_world = ref_ray->origin.cast<float>();
+      sample.ray_direction = ref_ray->direction.cast<float>();
+      sample.pixel = ref_pixel->cast<float>();
       sample.confidence = match.confidence(i, j);
+      index(i, c) = static_cast<int>(rows[row].size());
+      rows[row].push_back(sample);
+      ranges[row].push_back(static_cast<float>((point - center).norm()));
     }
   });
-  summary.matched_pixels = matched.load();
+  for (const PodRejections& r : rejections) {
+    summary.matched_pixels += r.matched;
+    summary.rejected.outside += r.outside;
+    summary.rejected.other_mask += r.other_mask;
+    summary.rejected.ray_gap += r.ray_gap;
+    summary.rejected.volume += r.volume;
+  }
 
   // Normals from the grid: (P(x + s) - P(x - s)) x (P(y + s) - P(y - s)), facing the camera.
   const int s = options_.normal_step_px;
-  const auto at = [&](int i, int j) -> const GridSample* {
-    if (i < 0 || j < 0 || i >= height || j >= width) return nullptr;
-    const GridSample& g = grid[static_cast<size_t>(i) * width + j];
-    return g.valid ? &g : nullptr;
+  const auto at = [&](int i, int c) -> std::pair<const DepthSample*, float> {
+    if (i < 0 || c < 0 || i >= height || c >= roi_width || index(i, c) < 0) return {nullptr, 0.f};
+    const size_t k = static_cast<size_t>(index(i, c));
+    return {&rows[static_cast<size_t>(i)][k], ranges[static_cast<size_t>(i)][k]};
   };
-  for (int i = 0; i < height; ++i) {
-    for (int j = 0; j < width; ++j) {
-      const GridSample* g = at(i, j);
-      if (g == nullptr) continue;
-      DepthSample out;
-      out.point_in_world = g->point.cast<float>();
-      out.ray_origin_in_world = g->ray.origin.cast<float>();
-      out.ray_direction = g->ray.direction.cast<float>();
-      out.pixel = g->pixel.cast<float>();
-      out.confidence = g->confidence;
-      const GridSample* neighbours[4] = {at(i, j - s), at(i, j + s), at(i - s, j), at(i + s, j)};
+  ParallelFor(0, static_cast<size_t>(height), [&](size_t row) {
+    const int i = static_cast<int>(row);
+    for (int c = 0; c < roi_width; ++c) {
+      if (index(i, c) < 0) continue;
+      DepthSample& sample = rows[row][static_cast<size_t>(index(i, c))];
+      const float range = ranges[row][static_cast<size_t>(index(i, c))];
+      const std::pair<const DepthSample*, float> n[4] = {at(i, c - s), at(i, c + s),
+                                                         at(i - s, c), at(i + s, c)};
       bool usable = true;
-      for (const GridSample* n : neighbours) {
-        usable = usable && n != nullptr && std::abs(n->t - g->t) < options_.max_depth_jump * g->t;
+      for (const auto& [neighbour, neighbour_range] : n) {
+        usable = usable && neighbour != nullptr &&
+                 std::abs(neighbour_range - range) < options_.max_depth_jump * range;
       }
-      if (usable) {
-        Eigen::Vector3d normal = (neighbours[1]->point - neighbours[0]->point)
-                                     .cross(neighbours[3]->point - neighbours[2]->point);
-        if (normal.norm() > 0.0) {
-          normal.normalize();
-          if (normal.dot(g->ray.direction) > 0.0) normal = -normal;
-          out.normal_in_world = normal.cast<float>();
-        }
-      }
-      depth.samples.push_back(out);
+      if (!usable) continue;
+      Eigen::Vector3f normal = (n[1].first->point_in_world - n[0].first->point_in_world)
+                                   .cross(n[3].first->point_in_world - n[2].first->point_in_world);
+      if (!(normal.norm() > 0.f)) continue;
+      normal.normalize();
+      if (normal.dot(sample.ray_direction) > 0.f) normal = -normal;
+      sample.normal_in_world = normal;
     }
-  }
+  });
+  size_t total = 0;
+  for (const auto& row : rows) total += row.size();
+  depth.samples.reserve(total);
+  for (const auto& row : rows) depth.samples.insert(depth.samples.end(), row.begin(), row.end());
   summary.samples = depth.samples.size();
   if (depth.samples.empty()) summary.note = "no match survived the checks";
   summary.triangulate_seconds = Seconds(start);

@@ -29,6 +29,15 @@ struct PodStereoOptions {
   void Check() const;
 };
 
+// Why matched pixels gave no sample.
+struct PodRejections {
+  size_t matched = 0;     // pixels the matcher reported
+  size_t outside = 0;     // a map or ray not invertible there (image border)
+  size_t other_mask = 0;  // the match lands outside the other camera's mask
+  size_t ray_gap = 0;     // the two rays pass further apart than max_ray_gap_m
+  size_t volume = 0;      // the point is outside the scan volume
+};
+
 struct PodDepthSummary {
   std::string pod;
   camera_id_t ref_camera = 0;
@@ -38,8 +47,10 @@ struct PodDepthSummary {
   size_t mask_pixels = 0;                 // rectified reference mask pixels in the region
   size_t matched_pixels = 0;              // after matching and refinement
   size_t samples = 0;                     // after triangulation checks
+  PodRejections rejected;                 // counts per check (rejected.matched unused)
   std::string note;                       // why the pod gave nothing, if it did not
   double rectify_seconds = 0.0;           // mask and image resampling
+  double range_seconds = 0.0;             // coarse pass for the disparity range
   double sgbm_seconds = 0.0;
   double refine_seconds = 0.0;
   double triangulate_seconds = 0.0;       // triangulation and normals

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -31,6 +32,10 @@ void StereoMatchOptions::Check() const {
   check.That("zncc_window_px", zncc_window_px, zncc_window_px % 2 == 1, "must be odd");
   check.InRange("min_zncc", min_zncc, -1.0, 1.0);
   check.GreaterEqual("min_texture_dn", min_texture_dn, 0.0);
+  check.That("coarse_scale", coarse_scale, coarse_scale == 0 || (coarse_scale >= 4 &&
+             coarse_scale <= 8), "must be 0 or in [4, 8]");
+  check.InRange("coarse_percentile", coarse_percentile, 0.0, 0.2);
+  check.GreaterEqual("coarse_margin_px", coarse_margin_px, 0);
 }
 
 namespace {
@@ -42,8 +47,7 @@ double Seconds(Clock::time_point start) {
 
 // SGBM disparities (px, at full resolution, NaN = none) for the pair at options.match_scale.
 cv::Mat1f RunSgbm(const cv::Mat& left, const cv::Mat& right, int num_disparities,
-                  const StereoMatchOptions& options) {
-  const int scale = options.match_scale;
+                  const StereoMatchOptions& options, int scale) {
   cv::Mat small_left = left, small_right = right;
   if (scale > 1) {
     cv::resize(left, small_left, cv::Size(), 1.0 / scale, 1.0 / scale, cv::INTER_AREA);
@@ -72,6 +76,33 @@ cv::Mat1f RunSgbm(const cv::Mat& left, const cv::Mat& right, int num_disparities
 
 }  // namespace
 
+std::optional<DisparityRange> EstimateDisparityRange(const cv::Mat& left, const cv::Mat& right,
+                                                     const cv::Mat& mask, int num_disparities,
+                                                     const StereoMatchOptions& options) {
+  options.Check();
+  if (options.coarse_scale == 0) return std::nullopt;
+  const cv::Mat1f coarse = RunSgbm(left, right, num_disparities, options, options.coarse_scale);
+  std::vector<float> values;
+  const int step = options.coarse_scale;
+  for (int y = step / 2; y < coarse.rows; y += step) {
+    for (int x = step / 2; x < coarse.cols; x += step) {
+      if (!std::isnan(coarse(y, x)) && (mask.empty() || mask.at<uint8_t>(y, x) != 0)) {
+        values.push_back(coarse(y, x));
+      }
+    }
+  }
+  if (values.size() < 100) return std::nullopt;
+  std::sort(values.begin(), values.end());
+  const size_t low = static_cast<size_t>(options.coarse_percentile * (values.size() - 1));
+  const size_t high = values.size() - 1 - low;
+  DisparityRange range;
+  range.first = std::max(0, static_cast<int>(std::floor(values[low])) - options.coarse_margin_px);
+  range.last = std::min(num_disparities, static_cast<int>(std::ceil(values[high])) +
+                                             options.coarse_margin_px + 1);
+  if (range.last <= range.first) return std::nullopt;
+  return range;
+}
+
 DisparityResult MatchRectifiedPair(const cv::Mat& left, const cv::Mat& right, const cv::Mat& mask,
                                    int num_disparities, const StereoMatchOptions& options) {
   options.Check();
@@ -88,7 +119,7 @@ DisparityResult MatchRectifiedPair(const cv::Mat& left, const cv::Mat& right, co
   }
   DisparityResult result;
   Clock::time_point start = Clock::now();
-  cv::Mat1f sgbm = RunSgbm(left, right, num_disparities, options);
+  cv::Mat1f sgbm = RunSgbm(left, right, num_disparities, options, options.match_scale);
   result.sgbm_seconds = Seconds(start);
   start = Clock::now();
   result.confidence = cv::Mat1f(left.size(), 0.f);

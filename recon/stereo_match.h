@@ -11,6 +11,8 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <optional>
+
 namespace footscan {
 
 struct StereoMatchOptions {
@@ -27,6 +29,11 @@ struct StereoMatchOptions {
   int zncc_window_px = 5;      // ZNCC window side, px, odd, [3, 15]
   double min_zncc = 0.5;       // matches scoring less are rejected, [-1, 1]
   double min_texture_dn = 1.0;  // windows with a standard deviation below it are rejected, DN
+  int coarse_scale = 4;         // disparity range from a first SGBM pass at 1/coarse_scale over
+                                // the scan volume's range, [4, 8]; 0: the volume's range as is
+  double coarse_percentile = 0.005;  // range = these percentiles of the coarse disparities,
+                                     // [0, 0.2]
+  int coarse_margin_px = 12;    // added on each side of the coarse range, px, >= 0
   void Check() const;
 };
 
@@ -42,5 +49,16 @@ struct DisparityResult {
 // are refined and reported.
 DisparityResult MatchRectifiedPair(const cv::Mat& left, const cv::Mat& right, const cv::Mat& mask,
                                    int num_disparities, const StereoMatchOptions& options);
+
+// The disparity range [first, last) of the pair at full resolution from a coarse SGBM pass
+// (options.coarse_*) over [0, num_disparities), restricted to `mask`; nullopt if the pass found
+// fewer than 100 matches (keep the full range then).
+struct DisparityRange {
+  int first = 0;
+  int last = 0;
+};
+std::optional<DisparityRange> EstimateDisparityRange(const cv::Mat& left, const cv::Mat& right,
+                                                     const cv::Mat& mask, int num_disparities,
+                                                     const StereoMatchOptions& options);
 
 }  // namespace footscan

@@ -1,0 +1,102 @@
+// Shared by the depth-stage tests: a lab-rig frameset of the renderer's demo foot (rendered
+// once per test binary, only the cameras asked for, one sample per pixel) and the comparison
+// of depth samples with the renderer's ground-truth depth.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "calib/example_rigs.h"
+#include "core/image.h"
+#include "recon/depth_map.h"
+#include "recon/depth_stage.h"
+#include "sim/render.h"
+#include "sim/render_demo_scene.h"
+
+namespace footscan::depth_test {
+
+// The lab rig restricted to `ids` (in rig order).
+inline Rig SubRig(const Rig& rig, const std::vector<camera_id_t>& ids) {
+  Rig sub = rig;
+  sub.cameras.clear();
+  for (const RigCamera& camera : rig.cameras) {
+    if (std::find(ids.begin(), ids.end(), camera.id) != ids.end()) sub.cameras.push_back(camera);
+  }
+  return sub;
+}
+
+struct RenderedFrameset {
+  Rig rig;
+  FramesetRender render;
+  CameraImages images, masks;
+  const CameraRender& Camera(camera_id_t id) const {
+    for (const CameraRender& camera : render.cameras) {
+      if (camera.camera_id == id) return camera;
+    }
+    throw NotFound("camera not rendered");
+  }
+};
+
+inline RenderedFrameset RenderLab(const std::vector<camera_id_t>& ids) {
+  RenderedFrameset frameset;
+  const Rig lab = MakeExampleLabRig();
+  frameset.rig = SubRig(lab, ids);
+  RenderOptions options;
+  options.samples_per_axis = 1;
+  frameset.render = RenderCameras(MakeRenderDemoScene(lab), lab, ids, options);
+  for (const CameraRender& camera : frameset.render.cameras) {
+    frameset.images[camera.camera_id] = camera.image.view();
+    frameset.masks[camera.camera_id] = camera.mask.view();
+  }
+  return frameset;
+}
+
+// Ground-truth depth along the sample's ray at its (fractional) pixel: bilinear in the
+// renderer's pixel-centre depth, nullopt at silhouettes (corners missing or > 2 mm apart).
+inline std::optional<double> TrueDepth(const CameraRender& camera, const Eigen::Vector2f& pixel) {
+  const int x = static_cast<int>(std::floor(pixel.x())), y = static_cast<int>(std::floor(pixel.y()));
+  if (x < 0 || y < 0 || x + 1 >= camera.depth_m.cols || y + 1 >= camera.depth_m.rows) {
+    return std::nullopt;
+  }
+  const float d[4] = {camera.depth_m(y, x), camera.depth_m(y, x + 1), camera.depth_m(y + 1, x),
+                      camera.depth_m(y + 1, x + 1)};
+  for (float v : d) {
+    if (std::isnan(v) || std::abs(v - d[0]) > 0.002f) return std::nullopt;
+  }
+  const double fx = pixel.x() - x, fy = pixel.y() - y;
+  return (1 - fy) * ((1 - fx) * d[0] + fx * d[1]) + fy * ((1 - fx) * d[2] + fx * d[3]);
+}
+
+struct DepthErrors {
+  std::vector<double> errors_m;  // |t - true depth| along the ray
+  size_t compared = 0;
+  double Percentile(double p) const {
+    std::vector<double> sorted = errors_m;
+    std::sort(sorted.begin(), sorted.end());
+    if (sorted.empty()) return std::nan("");
+    return sorted[std::min(sorted.size() - 1, static_cast<size_t>(p * sorted.size()))];
+  }
+};
+
+inline DepthErrors CompareWithTruth(const DepthMap& map, const CameraRender& camera) {
+  DepthErrors errors;
+  for (const DepthSample& sample : map.samples) {
+    const std::optional<double> truth = TrueDepth(camera, sample.pixel);
+    if (!truth) continue;
+    const double t = (sample.point_in_world - sample.ray_origin_in_world).dot(sample.ray_direction);
+    errors.errors_m.push_back(std::abs(t - *truth));
+  }
+  errors.compared = errors.errors_m.size();
+  return errors;
+}
+
+inline size_t MaskPixels(const CameraRender& camera) {
+  return static_cast<size_t>(cv::countNonZero(ToCvMat(camera.mask)));
+}
+
+}  // namespace footscan::depth_test
