@@ -1,6 +1,8 @@
 // Shared helpers of the fuzz targets: most readers take a path, so each run writes its input
-// to a file in a per-process scratch folder (removed at exit), named with the extension the
-// reader dispatches on. Logging is silenced so the fuzzer's output stays readable.
+// to a file in a per-process scratch folder under $TMPDIR, named with the extension the reader
+// dispatches on. libFuzzer often exits without running atexit handlers, so the folder may
+// stay: tools/ci/run-fuzzers.sh points TMPDIR into its own scratch folder. Logging is
+// silenced so the fuzzer's output stays readable.
 #pragma once
 
 #include <unistd.h>

@@ -31,6 +31,11 @@ if ((${#targets[@]} == 0)); then
   mapfile -t targets < <(printf '%s\n' "${!max_len[@]}" | sort)
 fi
 
+# The targets write their inputs under $TMPDIR (libFuzzer exits without running atexit
+# handlers, so their scratch folders stay): keep them in the scratch folder of this run.
+export TMPDIR="$work/tmp"
+mkdir -p "$TMPDIR"
+
 failed=()
 printf '%-24s %10s %8s %s\n' target executions seconds result
 for target in "${targets[@]}"; do
