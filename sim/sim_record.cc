@@ -382,6 +382,16 @@ SimRecordSummary RecordSimSession(const SimScene& scene, const std::filesystem::
 
   GroundTruth truth = renderer.TruthHeader();
   truth.framesets = std::move(log->truth);
+  // Stopped early: the frameset rendered while the recorder stopped is not in the session.
+  if (truth.framesets.size() > recorded->framesets) truth.framesets.resize(recorded->framesets);
+  if (truth.calibration) {
+    auto& poses = truth.calibration->poses;
+    auto& sightings = truth.calibration->sightings;
+    const auto recorded_framesets = static_cast<int>(recorded->framesets);
+    std::erase_if(poses, [&](const CalibBoardPose& p) { return p.frameset >= recorded_framesets; });
+    std::erase_if(sightings,
+                  [&](const BoardSighting& s) { return s.frameset >= recorded_framesets; });
+  }
   if (options.write_masks) truth.masks = std::string(kTruthMaskPattern);
   WriteGroundTruth(session / "truth", truth);
   WriteSimSceneFile(session / "truth" / "scene.json", scene);
