@@ -10,8 +10,11 @@
 
 #include "core/parallel.h"
 #include "fitting/foot_model_builder.h"
+#include "fitting/part_model.h"
+#include "fitting/part_region.h"
 #include "fitting/subdivision.h"
 #include "fitting/supr_forward.h"
+#include "fitting/supr_test_body.h"
 #include "fitting/supr_test_models.h"
 
 namespace footscan {
@@ -151,6 +154,35 @@ void BM_Batch(benchmark::State& state) {
   state.counters["threads"] = NumThreads();
 }
 BENCHMARK(BM_Batch)->Arg(266)->Arg(4000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Part separation (paper 3.2) on the synthetic full body (10475 vertices, 75 joints, B = 10):
+// arg 0 = foot-right, 1 = hand-right, 2 = head; default options (200 shape samples, K = 16).
+// Building the body is outside the timed loop.
+void BM_SeparatePartFromBody(benchmark::State& state) {
+  static const SuprModel body = MakeSuprTestBody();
+  const BodyPart part = state.range(0) == 0   ? BodyPart::kFootRight
+                        : state.range(0) == 1 ? BodyPart::kHandRight
+                                              : BodyPart::kHead;
+  const std::vector<int> vertices = VerticesSkinnedBelow(body, PartRootJoint(body, part));
+  int joints = 0;
+  for (auto _ : state) {
+    const PartSeparation sep = SeparatePartWithSummary(body, vertices, {});
+    joints = sep.model.num_joints();
+    benchmark::DoNotOptimize(sep.model.j_regressor.data());
+  }
+  state.counters["part_vertices"] = static_cast<double>(vertices.size());
+  state.counters["part_joints"] = joints;
+}
+BENCHMARK(BM_SeparatePartFromBody)->ArgName("part")->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+
+// Building the synthetic body itself (what every body test pays once).
+void BM_MakeSuprTestBody(benchmark::State& state) {
+  for (auto _ : state) {
+    const SuprModel body = MakeSuprTestBody();
+    benchmark::DoNotOptimize(body.posedirs.data());
+  }
+}
+BENCHMARK(BM_MakeSuprTestBody)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace footscan

@@ -79,6 +79,16 @@ void CopyStructure(const SuprModel& full, const std::vector<int>& part,
     int p = full.parents[joints[k]];
     while (p >= 0 && part_of_full_joint[p] < 0) p = full.parents[p];
     model.parents[k] = p < 0 ? -1 : part_of_full_joint[p];
+    if (k > 0 && model.parents[k] < 0) {
+      // A SUPR file has one root; eq. 5 gave joints of two unconnected chains.
+      throw InvalidArgument(fmt::format(
+          "SeparatePart: the part's joints (eq. 5) do not form one tree: joint {} ({}) has no "
+          "kept ancestor, nor has joint {}, the part's root; a part model needs one root. The "
+          "part's vertices have weights or pose correctives of unconnected chains: check the "
+          "vertex list or raise nonzero_threshold",
+          joints[k], static_cast<int>(full.joint_names.size()) == full.num_joints() ? full.joint_names[joints[k]] : "unnamed",
+          joints[0]));
+    }
     if (static_cast<int>(full.joint_names.size()) == full.num_joints()) {
       model.joint_names.push_back(full.joint_names[joints[k]]);
     }
