@@ -94,6 +94,7 @@ std::vector<uint8_t> TransferContact(const VertexMatrix& model_vertices,
   for (int v = 0, k = 0; v < scan_vertices.rows(); ++v) {
     if (scan_labels[v]) contact_points.row(k++) = scan_vertices.row(v);
   }
+  contact_points.col(2).setZero();  // horizontal distances
   std::vector<uint8_t> labels(static_cast<size_t>(model_vertices.rows()), 0);
   if (count == 0) return labels;
   const PointKdTree tree(contact_points);
@@ -101,7 +102,7 @@ std::vector<uint8_t> TransferContact(const VertexMatrix& model_vertices,
   for (int v = 0; v < model_vertices.rows(); ++v) {
     if (model_vertices(v, 2) - options.glass_z_m > options.transfer_max_height_m) continue;
     double d2 = 0.0;
-    tree.Nearest(model_vertices.row(v).transpose(), &d2);
+    tree.Nearest(Eigen::Vector3d(model_vertices(v, 0), model_vertices(v, 1), 0.0), &d2);
     labels[v] = d2 <= radius2;
   }
   return labels;

@@ -4,7 +4,7 @@
 //     put noise on both sides) and its normal faces the glass (n_z <= -cos(max_normal_angle));
 //     connected islands of contact vertices smaller than `min_island_vertices` are dropped.
 //  2. On the fitted model: model vertex v is in contact when a scan contact vertex lies within
-//     `transfer_radius_m` of it and it is within `transfer_max_height_m` of the glass. This is
+//     `transfer_radius_m` of it horizontally and it is within `transfer_max_height_m` of the glass. This is
 //     the contact vector c (one label per model vertex, 266 for SUPR-Foot) that conditions the
 //     deformation network (paper eq. 6).
 #pragma once
@@ -21,8 +21,11 @@ struct ContactLabelOptions {
   double max_distance_m = 0.001;      // |signed distance to the glass| for contact, metres, > 0
   double max_normal_angle_rad = 1.0;  // normal within this of straight down, (0, pi]
   int min_island_vertices = 8;        // smaller connected contact islands are dropped, >= 1
-  double transfer_radius_m = 0.004;   // model vertex to nearest scan contact vertex, metres, > 0
-  double transfer_max_height_m = 0.003;  // model vertex at most this above the glass, > 0
+  // Model vertex to the nearest scan contact vertex, horizontally, metres, > 0.
+  double transfer_radius_m = 0.008;
+  // Model vertex at most this above the glass, metres, > 0 (the linear model's contact
+  // vertices sink below the glass where the real sole is pressed flat).
+  double transfer_max_height_m = 0.0005;
 
   void Check() const;  // throws InvalidArgument naming the field
 };

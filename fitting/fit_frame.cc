@@ -10,7 +10,7 @@ namespace footscan {
 
 void FitOptions::Check() const {
   OptionChecker check("FitOptions");
-  check.GreaterEqual("num_betas", num_betas, 0);
+  check.GreaterEqual("num_betas", num_betas, -1);
   check.InRange("surface_levels", surface_levels, 0, 3);
   check.GreaterEqual("max_outer_iterations", max_outer_iterations, 1);
   check.GreaterEqual("max_solver_iterations", max_solver_iterations, 1);
@@ -70,6 +70,7 @@ FootFitter::FootFitter(std::shared_ptr<const SuprModel> model, const FitOptions&
   if (!model_) throw InvalidArgument("FootFitter: no model");
   options_.Check();
   CheckFootModel(*model_);
+  if (options_.num_betas < 0) options_.num_betas = model_->num_shape_coeffs();
   if (options_.num_betas > model_->num_shape_coeffs()) {
     throw InvalidArgument("FitOptions::num_betas = " + std::to_string(options_.num_betas) +
                           ": the model '" + model_->name + "' has only " +

@@ -36,7 +36,7 @@
 namespace footscan {
 
 struct FitOptions {
-  int num_betas = 10;              // shape coefficients fitted, [0, model's B]
+  int num_betas = 10;              // shape coefficients fitted, [0, model's B]; -1: all B
   int surface_levels = 2;          // Loop levels of the model surface of the data terms, [0, 3]
   int max_outer_iterations = 8;    // correspondence updates, >= 1
   int max_solver_iterations = 8;   // Ceres iterations per update, >= 1

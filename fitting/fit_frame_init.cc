@@ -14,6 +14,7 @@ namespace {
 
 constexpr double kLowPointHeightM = 0.010;  // "sole" points for the footprint axis
 constexpr double kMinFootprintAspect = 1.6;  // feet are 2.3-2.8 times as long as wide
+constexpr double kFootHeightM = 0.040;       // the foot below the ankle, seen from above
 
 // q-quantile of values (copied).
 double Quantile(std::vector<double> values, double q) {
@@ -87,19 +88,32 @@ FootFitParams FootFitter::Initialize(const PreparedScan& scan, const Eigen::Vect
                          " scan vertices lie within 10 mm of the glass top (z = 0); is the "
                          "scan in the world frame and in metres, and is a foot standing on it?");
   }
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const auto& p : low) mean += p;
-  mean /= static_cast<double>(low.size());
-  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (const auto& p : low) cov += (p - mean) * (p - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
-  const double aspect = std::sqrt(eig.eigenvalues()[1] / std::max(eig.eigenvalues()[0], 1e-18));
+  // The principal axis of the footprint; with the heel raised only the forefoot touches, so
+  // then the foot below the ankle (kFootHeightM) gives the axis.
+  auto principal = [](const std::vector<Eigen::Vector2d>& points, double* aspect) {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const auto& p : points) cov += (p - mean) * (p - mean).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+    *aspect = std::sqrt(eig.eigenvalues()[1] / std::max(eig.eigenvalues()[0], 1e-18));
+    return Eigen::Vector2d(eig.eigenvectors().col(1).normalized());
+  };
+  double aspect = 0.0;
+  Eigen::Vector2d axis = principal(low, &aspect);
+  if (aspect < kMinFootprintAspect) {
+    std::vector<Eigen::Vector2d> foot;
+    for (int v = 0; v < scan.vertices.rows(); ++v) {
+      if (scan.vertices(v, 2) < kFootHeightM) foot.emplace_back(scan.vertices(v, 0), scan.vertices(v, 1));
+    }
+    axis = principal(foot, &aspect);
+  }
   if (aspect < kMinFootprintAspect) {
     throw NumericalError("the footprint on the glass is not elongated (length/width ratio of " +
                          std::to_string(aspect).substr(0, 4) + ", a foot has over 2): the scan "
                          "does not look like a foot");
   }
-  Eigen::Vector2d axis = eig.eigenvectors().col(1).normalized();
   // 2. Heel end: the leg stands above the heel, so that end's high points are higher.
   std::vector<double> along(static_cast<size_t>(scan.vertices.rows()));
   double lo = 1e9, hi = -1e9;

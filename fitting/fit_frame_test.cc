@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "fitting/foot_measurements.h"
+#include "fitting/supr_test_models.h"
 #include "sim/fit_eval.h"
 #include "sim/fit_eval_scan.h"
 
@@ -24,34 +25,133 @@ Case MakeCase(FootSide side, uint64_t seed, MotionType type, double time_s) {
   const Subject subject = MakeSubject(subject_options);
   MotionOptions motion;
   motion.type = type;
-  return {SimulateScanFrame(subject, EvaluateMotion(motion, time_s)), subject.model};
+  SimulatedScanOptions scan;
+  scan.seed = seed;
+  return {SimulateScanFrame(subject, EvaluateMotion(motion, time_s), scan), subject.model};
 }
 
-TEST(FitFrame, RightFootRockingWithinTargets) {
-  const Case c = MakeCase(FootSide::kRight, 3, MotionType::kRocking, 0.4);
-  const FootFitter fitter(c.model);
+FitOptions AllShapes() {
+  FitOptions options;
+  options.num_betas = -1;  // all 20: the loaded heel's width needs them (docs/fitting.md)
+  return options;
+}
+
+// The targets on one simulated frame, fitted from the automatic initialisation:
+// mean vertex error <= 2 mm, contact IoU >= 0.9, length / ball / heel width within 1 mm.
+void ExpectWithinTargets(const Case& c, FootSide side, bool surface_only = false) {
+  const FootFitter fitter(c.model, AllShapes());
   const PreparedScan scan = PrepareScan(c.data.scan.vertices, c.data.scan.faces, fitter.options());
-  const FootFitParams start = fitter.Initialize(scan);
-  const FrameFit fit = fitter.Fit(scan, start);
+  const FrameFit fit = fitter.Fit(scan, fitter.Initialize(scan));
   const VertexMatrix& truth = c.data.frame.deformation.fine_vertices;
   const FaceMatrix& faces = fitter.surface().fine_faces;
   const SurfaceError error =
       MeasureSurfaceError(fit.surface_vertices, truth, faces, c.data.frame.deformation.fine_contact);
   const double iou = ContactIoU(fit.contact, c.data.frame.deformation.coarse_contact);
-  const FootMeasurements m_fit = MeasureFoot(fit.surface_vertices, faces);
-  const FootMeasurements m_true = MeasureFoot(truth, faces);
-  std::cout << "mean " << error.mean_m * 1e3 << " mm, p95 " << error.p95_m * 1e3
-            << " mm, contact mean " << error.contact_mean_m * 1e3 << " mm, IoU " << iou
-            << ", length " << (m_fit.foot_length_m - m_true.foot_length_m) * 1e3 << " ball "
+  FootMeasurementOptions measure;
+  measure.side = side;
+  const FootMeasurements m_fit = MeasureFoot(fit.surface_vertices, faces, measure);
+  const FootMeasurements m_true = MeasureFoot(truth, faces, measure);
+  std::cout << FootSideName(side) << ": mean " << error.mean_m * 1e3 << " mm, p95 "
+            << error.p95_m * 1e3 << " mm, contact mean " << error.contact_mean_m * 1e3
+            << " mm, IoU " << iou << ", errors: length "
+            << (m_fit.foot_length_m - m_true.foot_length_m) * 1e3 << " ball "
             << (m_fit.ball_width_m - m_true.ball_width_m) * 1e3 << " heel "
             << (m_fit.heel_width_m - m_true.heel_width_m) * 1e3 << " mm, " << fit.seconds
-            << " s, outer " << fit.residuals.outer_iterations << " solver "
-            << fit.residuals.solver_iterations << "\n";
+            << " s\n";
   EXPECT_LT(error.mean_m, 0.002);
+  EXPECT_GT(fit.residuals.inlier_fraction, 0.95);
+  if (surface_only) return;
   EXPECT_GE(iou, 0.9);
   EXPECT_NEAR(m_fit.foot_length_m, m_true.foot_length_m, 0.001);
   EXPECT_NEAR(m_fit.ball_width_m, m_true.ball_width_m, 0.001);
   EXPECT_NEAR(m_fit.heel_width_m, m_true.heel_width_m, 0.001);
+}
+
+TEST(FitFrame, RightFootRockingWithinTargets) {
+  ExpectWithinTargets(MakeCase(FootSide::kRight, 3, MotionType::kRocking, 0.4), FootSide::kRight);
+}
+
+TEST(FitFrame, LeftFootWithinTargets) {
+  ExpectWithinTargets(MakeCase(FootSide::kLeft, 5, MotionType::kRocking, 1.3), FootSide::kLeft);
+}
+
+// The whole load on the forefoot bulges the ball by more than the linear model can follow
+// (measured: ball width -1.9 mm, contact IoU 0.81; the deformation network's job): only the
+// surface target is held here.
+TEST(FitFrame, HeelRaiseSurfaceWithinTarget) {
+  ExpectWithinTargets(MakeCase(FootSide::kRight, 2, MotionType::kHeelRaise, 0.5),
+                      FootSide::kRight, /*surface_only=*/true);
+}
+
+// The initial heel-to-toe axis comes from the scan, whichever way the foot points.
+TEST(FitFrame, InitializationFindsTheHeelOfATurnedFoot) {
+  const Case c = MakeCase(FootSide::kRight, 4, MotionType::kQuietStanding, 0.0);
+  const double yaw = 2.5;  // radians, the toes pointing backwards and sideways
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const VertexMatrix turned = c.data.scan.vertices * turn.transpose();
+  const FootFitter fitter(c.model);
+  const PreparedScan scan = PrepareScan(turned, c.data.scan.faces, fitter.options());
+  const FootFitParams start = fitter.Initialize(scan);
+  double delta = std::remainder(start.rotation.z() - yaw, 2 * M_PI);
+  EXPECT_LT(std::abs(delta), 0.15) << "initial yaw " << start.rotation.z();
+  const FrameFit fit = fitter.Fit(scan, start);
+  EXPECT_LT(fit.residuals.scan_to_model_mean_m, 0.001);
+}
+
+TEST(FitFrame, ASphereIsNotAFoot) {
+  TriMesh sphere;
+  const int rings = 30, segments = 40;
+  VertexMatrix v(rings * segments, 3);
+  for (int r = 0; r < rings; ++r) {
+    for (int s = 0; s < segments; ++s) {
+      const double theta = M_PI * (r + 0.5) / rings, phi = 2 * M_PI * s / segments;
+      v.row(r * segments + s) << 0.05 * std::sin(theta) * std::cos(phi),
+          0.05 * std::sin(theta) * std::sin(phi), 0.05 + 0.05 * std::cos(theta);
+    }
+  }
+  FaceMatrix f((rings - 1) * segments * 2, 3);
+  for (int r = 0, k = 0; r + 1 < rings; ++r) {
+    for (int s = 0; s < segments; ++s) {
+      const int a = r * segments + s, b = r * segments + (s + 1) % segments;
+      f.row(k++) << a, a + segments, b;
+      f.row(k++) << b, a + segments, b + segments;
+    }
+  }
+  const FootFitter fitter(DefaultRightFootModel());
+  const PreparedScan scan = PrepareScan(v, f, fitter.options());
+  try {
+    fitter.Initialize(scan);
+    FAIL() << "a sphere was initialised as a foot";
+  } catch (const NumericalError& e) {
+    EXPECT_NE(std::string(e.what()).find("not look like a foot"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FitFrame, EmptyScanAndFloatingScanAreRejected) {
+  const FootFitter fitter(DefaultRightFootModel());
+  EXPECT_THROW(PrepareScan(VertexMatrix(0, 3), FaceMatrix(0, 3), fitter.options()),
+               InvalidArgument);
+  const Case c = MakeCase(FootSide::kRight, 3, MotionType::kRocking, 0.4);
+  VertexMatrix lifted = c.data.scan.vertices;
+  lifted.col(2).array() += 0.05;  // 5 cm above the glass
+  const PreparedScan scan = PrepareScan(lifted, c.data.scan.faces, fitter.options());
+  EXPECT_THROW(fitter.Initialize(scan), NumericalError);
+}
+
+TEST(FitFrame, ModelOfAnotherPartIsRejected) {
+  RandomSuprModelOptions options;
+  options.num_joints = 16;  // e.g. a hand
+  auto hand = std::make_shared<const SuprModel>(MakeRandomSuprModel(options));
+  try {
+    FootFitter fitter(hand);
+    FAIL() << "a 16-joint model was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("16 joints: not a SUPR-Foot model"), std::string::npos)
+        << e.what();
+  }
+  FitOptions bad;
+  bad.num_betas = 500;
+  EXPECT_THROW(FootFitter(DefaultRightFootModel(), bad), InvalidArgument);
 }
 
 }  // namespace

@@ -1,0 +1,105 @@
+// Fitting a whole sequence of scans (one subject, one foot):
+//   1. side: unless given, the first usable frame is fitted with the right model and its
+//      mirror (the left) and the better fit decides, so either foot fits without a hint;
+//   2. shape: `shape_frames` frames spread over the sequence are fitted alone, then jointly
+//      with one shared shape (FootFitter::FitShared); the shape is fixed afterwards;
+//   3. tracking: the frames are split into contiguous chunks fitted in parallel; in a chunk
+//      each frame starts from the previous frame's solution with a temporal prior to it, the
+//      chunk's first frame from the automatic initialisation;
+//   4. output: per frame a JSON record (parameters, contact vector, residuals, measurements)
+//      and two PLY meshes (model mesh and fitted surface), a summary fit.json written last;
+//      frames with a record already are not fitted again (resume). A frame that fails (not a
+//      foot, empty) gets a record with its error and the others are still fitted.
+// The output format is in docs/formats.md, "Fit output".
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/mesh.h"
+#include "core/types.h"
+#include "fitting/fit_frame.h"
+#include "fitting/foot_measurements.h"
+
+namespace footscan {
+
+inline constexpr std::string_view kFitFormat = "footscan-fit";
+inline constexpr std::string_view kFitFrameFormat = "footscan-fit-frame";
+inline constexpr int kFitFormatVersion = 1;
+
+struct SequenceFitOptions {
+  FitOptions first_frame;        // the side, shape and chunk-start fits
+  FitOptions tracking;           // tracked frames (fit_shape is ignored: the shape is fixed)
+  int shape_frames = 4;          // frames of the joint shape estimate, >= 1
+  std::string side = "auto";     // "auto", "right" or "left"
+  int num_chunks = 0;            // parallel tracking chunks (0: one per thread), >= 0
+  int min_chunk_frames = 10;     // chunks are at least this long, >= 1
+  bool resume = true;            // skip frames whose record exists (with status "ok")
+  bool progress = true;          // a progress bar (quiet in tests anyway)
+
+  SequenceFitOptions();
+  void Check() const;  // throws InvalidArgument naming the field
+};
+
+// The scans of a sequence: frameset ids and a loader (called from worker threads).
+struct SequenceInput {
+  std::vector<frameset_id_t> framesets;
+  std::function<TriMesh(size_t index)> load;
+};
+
+// A frame's record as written (and read back for resuming and evaluation).
+struct FrameFitRecord {
+  frameset_id_t frameset = 0;
+  bool ok = false;
+  std::string error;              // when !ok
+  std::string side;               // "right" / "left"
+  FootFitParams params;
+  std::vector<uint8_t> contact;   // the model's contact vector
+  int scan_contact_vertices = 0;
+  FitResiduals residuals;
+  std::optional<FootMeasurements> measurements;
+  std::string measurement_error;  // when the measurements failed
+  double seconds = 0;
+  bool tracked = false;           // started from the previous frame
+
+  nlohmann::json ToJson() const;
+  static FrameFitRecord FromJson(const nlohmann::json& json, const std::string& file);
+};
+
+struct SequenceFitSummary {
+  std::string side;
+  Eigen::VectorXd betas;
+  int num_frames = 0, num_fitted = 0, num_failed = 0, num_resumed = 0;
+  double mean_scan_rms_m = 0, max_scan_rms_m = 0;
+  double mean_contact_vertices = 0;
+  double shape_seconds = 0, tracking_seconds = 0;
+  double mean_frame_seconds = 0;
+  std::vector<std::string> errors;  // "frameset N: message" of the failed frames
+
+  std::string BriefReport() const;
+  nlohmann::json ToJson() const;
+};
+
+// Fits the sequence and writes FIT (created). `right_model` is a right-foot model (the left is
+// its mirror); `info` goes into fit.json (e.g. session and recon paths).
+SequenceFitSummary FitSequence(const SequenceInput& input,
+                               std::shared_ptr<const SuprModel> right_model,
+                               const SequenceFitOptions& options,
+                               const std::filesystem::path& fit_dir,
+                               const nlohmann::json& info = nlohmann::json::object());
+
+// Frame record file names: FIT/frames/NNNNNN.json, NNNNNN.ply (model), NNNNNN-surface.ply.
+std::filesystem::path FrameRecordPath(const std::filesystem::path& fit_dir, frameset_id_t id);
+FrameFitRecord ReadFrameRecord(const std::filesystem::path& file);
+
+// The per-frame scans of a reconstruction output folder: OUT/frames/NNNNNN.ply, or a folder
+// of NNNNNN.ply files itself. Throws NotFound when there is none.
+SequenceInput ReconFrames(const std::filesystem::path& recon_dir);
+
+}  // namespace footscan
