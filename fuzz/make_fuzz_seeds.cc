@@ -202,7 +202,7 @@ void TriggerSeeds() {
   using namespace usb_trigger;
   BoxInfo info{0x0102, 100'000, 1'000'000'000, 1000, 4, "FS-0001"};
   BoxStatus status{BoxState::kRunning, 16'666'667, 100'000, 0, 12345, 987654321, 2};
-  const std::vector<std::pair<std::string, Frame>> frames = {
+  const std::vector<std::pair<std::string, usb_trigger::Frame>> frames = {
       {"get_info", MakeCommand(MessageType::kGetInfo, 1)},
       {"set_rate", MakeSetRate(2, 16'666'667)},
       {"set_width", MakeSetPulseWidth(3, 100'000)},
