@@ -142,8 +142,19 @@ void RunCommand(const std::vector<std::string>& args, const std::filesystem::pat
   argv.push_back(nullptr);
   std::string command;
   for (const std::string& a : args) command += (command.empty() ? "" : " ") + a;
+  // COLMAP's Poisson mesher uses OpenMP, whose threads spin while they wait: on a loaded machine
+  // that multiplies its run time many times over. Passive waiting costs nothing when idle.
+  std::vector<char*> env;
+  bool has_policy = false;
+  for (char** e = environ; *e; ++e) {
+    has_policy |= std::strncmp(*e, "OMP_WAIT_POLICY=", 16) == 0;
+    env.push_back(*e);
+  }
+  static char kPassive[] = "OMP_WAIT_POLICY=PASSIVE";
+  if (!has_policy) env.push_back(kPassive);
+  env.push_back(nullptr);
   pid_t pid = 0;
-  const int spawned = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  const int spawned = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), env.data());
   posix_spawn_file_actions_destroy(&actions);
   if (spawned != 0) {
     throw Error(fmt::format("cannot run '{}': {}; is COLMAP installed (tools/install-deps.sh "

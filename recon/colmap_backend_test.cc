@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "calib/example_rigs.h"
+#include "calib/rig_layout.h"
 #include "core/error.h"
 #include "core/file_util.h"
 #include "core/mesh_io.h"
@@ -51,23 +52,32 @@ TEST(ColmapArray, RoundTripsInColmapsLayout) {
   std::filesystem::remove_all(dir);
 }
 
+// The lab rig's layout with small images, so that the round trip stays fast.
+Rig SmallLabRig() {
+  LabRigOptions options;
+  options.width = 320;
+  options.height = 256;
+  options.focal_px = 425.0;
+  return MakeLabRig(options);
+}
+
 TEST(ColmapBackend, FusesAndMeshesAKnownSurface) {
-  const Rig rig = MakeExampleLabRig();
+  const Rig rig = SmallLabRig();
   const TriMesh truth = PressedEllipsoid(Eigen::Vector3d(0.05, 0.035, 0.03), 0.02);
   const MeshDistanceQuery truth_query(truth);
   SyntheticDepthOptions depth_options;
-  depth_options.pixel_stride = 4;
+  depth_options.pixel_stride = 1;
   const std::vector<DepthMap> depth = SyntheticDepthMaps(rig, truth_query, depth_options);
 
   ColmapBackendOptions options;
   options.workspace_dir = TempDir("scene");
-  options.poisson_depth = 8;
+  options.poisson_depth = 7;
   options.poisson_trim = 0.0;
   const ColmapResult result = RunColmapBackend(rig, depth, options);
   SCOPED_TRACE(result.summary.BriefReport());
   std::printf("%s\n", result.summary.BriefReport().c_str());
   EXPECT_EQ(result.summary.num_views, 6u);
-  EXPECT_GT(result.summary.fused_points, 10000u);
+  EXPECT_GT(result.summary.fused_points, 3000u);
 
   // COLMAP's back-projection of the splatted depth lands on the true surface.
   const TriMesh fused = ReadMesh(options.workspace_dir / "fused.ply");
@@ -89,7 +99,7 @@ TEST(ColmapBackend, FusesAndMeshesAKnownSurface) {
 }
 
 TEST(ColmapBackend, MissingExecutableIsAClearError) {
-  const Rig rig = MakeExampleLabRig();
+  const Rig rig = SmallLabRig();
   const TriMesh truth = PressedEllipsoid(Eigen::Vector3d(0.03, 0.03, 0.03), 0.02, 40, 80);
   const MeshDistanceQuery truth_query(truth);
   SyntheticDepthOptions depth_options;

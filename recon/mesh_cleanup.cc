@@ -1,6 +1,7 @@
 #include "recon/mesh_cleanup.h"
 
 #include <OpenMesh/Core/System/omstream.hh>
+#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/McDecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
@@ -101,27 +102,39 @@ size_t FillSmallHoles(TriMesh& mesh, size_t max_edges) {
   return filled;
 }
 
-void Decimate(TriMesh& mesh, const MeshCleanupOptions& options) {
-  if (options.target_faces == 0 || mesh.n_faces() <= options.target_faces) return;
-  mesh.update_face_normals();
-  // Multiple-choice decimation (Wu & Kobbelt, Eurographics 2002): the best of a few random
-  // collapses each step instead of a global heap; an order of magnitude faster at equal quality.
-  OpenMesh::Decimater::McDecimaterT<TriMesh> decimater(mesh);
+template <typename Decimater>
+void RunDecimater(TriMesh& mesh, const MeshCleanupOptions& options, Decimater& decimater) {
   OpenMesh::Decimater::ModQuadricT<TriMesh>::Handle quadric;
   OpenMesh::Decimater::ModNormalFlippingT<TriMesh>::Handle flipping;
   decimater.add(quadric);
-  if (options.max_normal_flip_deg < 180.0) decimater.add(flipping);
   decimater.module(quadric).unset_max_err();
   if (options.max_normal_flip_deg < 180.0) {
+    decimater.add(flipping);
     decimater.module(flipping).set_max_normal_deviation(options.max_normal_flip_deg);
   }
   decimater.initialize();
-  decimater.set_samples(4);
-  const bool log_enabled = omlog().is_enabled();
-  omlog().disable();  // "no collapses performed ..." when it reaches a local limit
   decimater.decimate_to_faces(0, options.target_faces);
-  if (log_enabled) omlog().enable();
   mesh.garbage_collection();
+}
+
+// Multiple-choice decimation (Wu & Kobbelt, Eurographics 2002): the best of 4 random collapses
+// each step instead of a global heap, several times faster at equal quality. When it stalls (it
+// gives up after 20 steps without a legal collapse) the heap decimater finishes the job.
+void Decimate(TriMesh& mesh, const MeshCleanupOptions& options) {
+  if (options.target_faces == 0 || mesh.n_faces() <= options.target_faces) return;
+  mesh.update_face_normals();
+  const bool log_enabled = omlog().is_enabled();
+  omlog().disable();  // "no collapses performed ..." when it stalls
+  {
+    OpenMesh::Decimater::McDecimaterT<TriMesh> decimater(mesh);
+    decimater.set_samples(4);
+    RunDecimater(mesh, options, decimater);
+  }
+  if (mesh.n_faces() > options.target_faces) {
+    OpenMesh::Decimater::DecimaterT<TriMesh> decimater(mesh);
+    RunDecimater(mesh, options, decimater);
+  }
+  if (log_enabled) omlog().enable();
 }
 
 }  // namespace
