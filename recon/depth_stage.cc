@@ -27,11 +27,13 @@ std::string DepthStageSummary::FullReport() const {
   for (const PodDepthSummary& pod : pods) {
     report += fmt::format(
         "  {}: cameras {}/{}, roi {}x{}, disparities {}+{}, {} mask px, {} matched, {} samples; "
-        "rejected: {} outside, {} other mask, {} ray gap, {} volume; "
+        "rejected: {} outside, {} other mask, {} ray gap, {} volume, {} below glass ({} clamped "
+        "onto it); "
         "rectify {:.3f} s, range {:.3f} s, sgbm {:.3f} s, refine {:.3f} s, triangulate {:.3f} s{}\n",
         pod.pod, pod.ref_camera, pod.other_camera, pod.roi_width, pod.roi_height,
         pod.min_disparity, pod.num_disparities, pod.mask_pixels, pod.matched_pixels, pod.samples,
         pod.rejected.outside, pod.rejected.other_mask, pod.rejected.ray_gap, pod.rejected.volume,
+        pod.rejected.below_glass, pod.rejected.clamped_to_glass,
         pod.rectify_seconds, pod.range_seconds, pod.sgbm_seconds, pod.refine_seconds, pod.triangulate_seconds,
         pod.note.empty() ? "" : " (" + pod.note + ")");
   }

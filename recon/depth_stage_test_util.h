@@ -99,4 +99,33 @@ inline size_t MaskPixels(const CameraRender& camera) {
   return static_cast<size_t>(cv::countNonZero(ToCvMat(camera.mask)));
 }
 
+// Foreground pixels of the map's reference camera whose true point (the exact pixel-centre ray
+// at the renderer's depth) projects into the pod's other camera's foreground.
+inline size_t StereoVisiblePixels(const RenderedFrameset& frameset, const DepthMap& map) {
+  const CameraRender& ref = frameset.Camera(map.camera_id);
+  camera_id_t other_id = 0;
+  for (const RigCamera& camera : frameset.rig.cameras) {
+    if (camera.pod == map.pod && camera.id != map.camera_id) other_id = camera.id;
+  }
+  const CameraRender& other = frameset.Camera(other_id);
+  const CameraRayModel model(frameset.rig.Camera(map.camera_id), frameset.rig.plate, true);
+  size_t count = 0;
+  for (int v = 0; v < ref.depth_m.rows; ++v) {
+    for (int u = 0; u < ref.depth_m.cols; ++u) {
+      if (std::isnan(ref.depth_m(v, u)) || ref.mask.Row(v)[u] == 0) continue;
+      const std::optional<WorldRay> ray = model.Ray(Eigen::Vector2d(u, v));
+      if (!ray) continue;
+      Eigen::Vector3d point = ray->origin + ref.depth_m(v, u) * ray->direction;
+      point.z() = std::max(point.z(), 0.0);
+      const ProjectionResult projected = frameset.rig.Project(other_id, point);
+      if (!projected.ok()) continue;
+      const int x = static_cast<int>(std::lround(projected.pixel.x()));
+      const int y = static_cast<int>(std::lround(projected.pixel.y()));
+      if (x < 0 || y < 0 || x >= other.mask.width() || y >= other.mask.height()) continue;
+      if (other.mask.Row(y)[x] != 0) ++count;
+    }
+  }
+  return count;
+}
+
 }  // namespace footscan::depth_test

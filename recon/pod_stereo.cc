@@ -22,11 +22,13 @@ void PodStereoOptions::Check() const {
   check.That("max_depth_jump", max_depth_jump, max_depth_jump > 0.0 && max_depth_jump <= 1.0,
              "must be in (0, 1]");
   check.GreaterEqual("roi_margin_px", roi_margin_px, 0);
+  check.GreaterEqual("below_glass_tolerance_m", below_glass_tolerance_m, 0.0);
 }
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr double kMinAboveGlass = 1e-6;  // clamped points sit 1 um above the glass top
 double Seconds(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -46,23 +48,26 @@ void CheckImage(const ImageView& image, const RigCamera& camera, const char* wha
 // (x0 + j, y0 + i); nothing maps outside the rectified image.
 cv::Mat RemapCrop(const cv::Mat& source, const RectifiedView& view, int x0, int y0, int width,
                   int height, int interpolation) {
-  cv::Mat1f map_x(height, width, -1.f), map_y(height, width, -1.f);
-  for (int i = 0; i < height; ++i) {
-    const int y = y0 + i;
-    if (y < 0 || y >= view.map_x.rows) continue;
-    for (int j = 0; j < width; ++j) {
-      const int x = x0 + j;
-      if (x < 0 || x >= view.map_x.cols) continue;
-      map_x(i, j) = view.map_x(y, x);
-      map_y(i, j) = view.map_y(y, x);
-    }
-  }
+  const cv::Rect crop(x0, y0, width, height);
+  const cv::Rect inside = crop & cv::Rect(0, 0, view.map_x.cols, view.map_x.rows);
   cv::Mat out;
+  if (inside == crop) {
+    cv::remap(source, out, view.map_x(crop), view.map_y(crop), interpolation,
+              cv::BORDER_CONSTANT, cv::Scalar(0));
+    return out;
+  }
+  cv::Mat1f map_x(height, width, -1.f), map_y(height, width, -1.f);
+  if (inside.area() > 0) {
+    const cv::Rect target(inside.x - x0, inside.y - y0, inside.width, inside.height);
+    view.map_x(inside).copyTo(map_x(target));
+    view.map_y(inside).copyTo(map_y(target));
+  }
   cv::remap(source, out, map_x, map_y, interpolation, cv::BORDER_CONSTANT, cv::Scalar(0));
   return out;
 }
 
 // Closest points of two rays: parameters along each (least squares midpoint of the pair).
+// False for (nearly) parallel rays or rays meeting more than 1 cm behind their origins.
 bool ClosestParameters(const WorldRay& a, const WorldRay& b, double* ta, double* tb) {
   const Eigen::Vector3d w = a.origin - b.origin;
   const double ab = a.direction.dot(b.direction);
@@ -71,7 +76,7 @@ bool ClosestParameters(const WorldRay& a, const WorldRay& b, double* ta, double*
   const double aw = a.direction.dot(w), bw = b.direction.dot(w);
   *ta = (ab * bw - aw) / denominator;
   *tb = (bw - ab * aw) / denominator;
-  return *ta > 0.0 && *tb > 0.0;
+  return *ta > -0.01 && *tb > -0.01;
 }
 
 
@@ -205,17 +210,36 @@ PodDepthResult PodStereo::Compute(const PodImages& images) const {
           continue;
         }
       }
-      const std::optional<WorldRay> ref_ray = ref_model_.Ray(*ref_pixel);
-      const std::optional<WorldRay> other_ray = other_model_.Ray(*other_pixel);
+      // In air the rectified rays are the real distorted pinhole rays (exact maps); through
+      // the glass the real pixels are unprojected with the refractive model.
+      const std::optional<WorldRay> ref_ray =
+          rect_.refractive ? ref_model_.Ray(*ref_pixel) : rect_.VirtualRay(0, x_ref, y);
+      const std::optional<WorldRay> other_ray =
+          rect_.refractive ? other_model_.Ray(*other_pixel) : rect_.VirtualRay(1, x_other, y);
       double t_ref = 0.0, t_other = 0.0;
       if (!ref_ray || !other_ray || !ClosestParameters(*ref_ray, *other_ray, &t_ref, &t_other)) {
         ++rejected.outside;
         continue;
       }
-      const Eigen::Vector3d point = ref_ray->origin + t_ref * ref_ray->direction;
+      Eigen::Vector3d point = ref_ray->origin + t_ref * ref_ray->direction;
       const Eigen::Vector3d other_point = other_ray->origin + t_other * other_ray->direction;
       if ((point - other_point).norm() > options_.max_ray_gap_m) {
         ++rejected.ray_gap;
+        continue;
+      }
+      if (rect_.refractive) {
+        // The ray starts on the glass top, so t is the height along the ray: noise puts half
+        // of the sole in contact a little below the glass, where nothing can be.
+        if (t_ref < -options_.below_glass_tolerance_m) {
+          ++rejected.below_glass;
+          continue;
+        }
+        if (t_ref < kMinAboveGlass && options_.clamp_to_glass) {
+          ++rejected.clamped_to_glass;
+          point = ref_ray->origin + kMinAboveGlass * ref_ray->direction;
+        }
+      } else if (t_ref <= 0.0) {
+        ++rejected.outside;
         continue;
       }
       if (!volume_.Contains(point, options_.volume_margin_m)) {
@@ -239,6 +263,8 @@ PodDepthResult PodStereo::Compute(const PodImages& images) const {
     summary.rejected.other_mask += r.other_mask;
     summary.rejected.ray_gap += r.ray_gap;
     summary.rejected.volume += r.volume;
+    summary.rejected.below_glass += r.below_glass;
+    summary.rejected.clamped_to_glass += r.clamped_to_glass;
   }
 
   // Normals from the grid: (P(x + s) - P(x - s)) x (P(y + s) - P(y - s)), facing the camera.

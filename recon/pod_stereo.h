@@ -26,6 +26,11 @@ struct PodStereoOptions {
   double max_depth_jump = 0.02;    // neighbours differing in depth by more (relative) are not
                                    // used for normals, (0, 1]
   int roi_margin_px = 8;           // added around the mask's bounding box, px, >= 0
+  // Pods under the glass: points triangulated up to this far below the glass top are noise
+  // around contact and are moved onto it (clamp_to_glass); further below they are rejected.
+  double below_glass_tolerance_m = 0.002;  // metres, >= 0
+  bool clamp_to_glass = true;  // false keeps them where triangulated (ray parameter t <= 0:
+                               // breaks DepthSample's t > 0; for evaluating the raw error)
   void Check() const;
 };
 
@@ -36,6 +41,8 @@ struct PodRejections {
   size_t other_mask = 0;  // the match lands outside the other camera's mask
   size_t ray_gap = 0;     // the two rays pass further apart than max_ray_gap_m
   size_t volume = 0;      // the point is outside the scan volume
+  size_t below_glass = 0;  // further below the glass top than below_glass_tolerance_m
+  size_t clamped_to_glass = 0;  // kept, moved onto the glass top (not a rejection)
 };
 
 struct PodDepthSummary {

@@ -69,6 +69,15 @@ Eigen::Vector2d PodRectification::VirtualProject(int k, const Eigen::Vector3d& p
   return Eigen::Vector2d(focal_px * p.x() / p.z() + cx, focal_px * p.y() / p.z() + cy);
 }
 
+WorldRay PodRectification::VirtualRay(int k, double x, double y) const {
+  WorldRay ray;
+  ray.origin = views[k].center_in_world;
+  ray.direction = (views[0].rect_from_world.transpose() *
+                   Eigen::Vector3d((x - cx) / focal_px, (y - cy) / focal_px, 1.0))
+                      .normalized();
+  return ray;
+}
+
 std::optional<Eigen::Vector2d> LookupMap(const RectifiedView& view, double x, double y) {
   const int x0 = static_cast<int>(std::floor(x));
   const int y0 = static_cast<int>(std::floor(y));

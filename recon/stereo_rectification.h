@@ -87,6 +87,10 @@ struct PodRectification {
   // Rectified pixel of a world point in view k through the virtual pinhole (approximate for
   // refractive views; used for the disparity range only).
   Eigen::Vector2d VirtualProject(int k, const Eigen::Vector3d& point_in_world) const;
+  // The ray of rectified pixel (x, y) of view k through the virtual pinhole: for pods in air
+  // this is exactly the real camera's ray (the maps are exact), for refractive pods only an
+  // approximation (use CameraRayModel on the real pixel).
+  WorldRay VirtualRay(int k, double x, double y) const;
 };
 
 // Rectifies the pod of cameras `ref_id` and `other_id` of `rig`.
