@@ -20,10 +20,8 @@ namespace footscan {
 SequenceFitOptions::SequenceFitOptions() {
   first_frame.max_outer_iterations = 10;
   first_frame.max_solver_iterations = 10;
-  tracking.max_outer_iterations = 3;
-  tracking.max_solver_iterations = 5;
-  tracking.max_scan_points = 800;
-  tracking.max_model_points = 400;
+  tracking.max_outer_iterations = 4;
+  tracking.max_solver_iterations = 6;
   tracking.fit_shape = false;
 }
 

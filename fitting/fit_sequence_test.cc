@@ -1,0 +1,150 @@
+#include "fitting/fit_sequence.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <iostream>
+
+#include "calib/example_rigs.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "sim/fit_eval.h"
+#include "sim/fit_eval_scan.h"
+#include "sim/ground_truth.h"
+
+namespace footscan {
+namespace {
+
+// A short simulated rocking sequence of a left foot (the fit is not told the side), with a
+// sphere at frame 4 and an empty scan at frame 6; the truth written beside it.
+struct Sequence {
+  std::vector<TriMesh> scans;
+  SequenceInput input;
+  std::filesystem::path truth_dir;
+};
+
+Sequence MakeSequence(const std::filesystem::path& dir) {
+  SubjectOptions subject_options;
+  subject_options.side = FootSide::kLeft;
+  subject_options.seed = 6;
+  const Subject subject = MakeSubject(subject_options);
+  MotionOptions motion;
+  motion.type = MotionType::kRocking;
+  GroundTruth truth;
+  truth.rig = MakeExampleLabRig();
+  truth.subject = MakeTruthSubject(subject);
+  Sequence sequence;
+  for (int k = 0; k < 8; ++k) {
+    const MotionFrame frame = EvaluateMotion(motion, 0.25 * k);
+    SimulatedScanOptions scan_options;
+    scan_options.seed = static_cast<uint64_t>(k + 1);
+    const SimulatedScanFrame data = SimulateScanFrame(subject, frame, scan_options);
+    truth.framesets.push_back(
+        MakeTruthFrameset(static_cast<frameset_id_t>(k), frame, data.frame, subject.subdivision->fine_faces));
+    TriMesh scan = MeshFromArrays(data.scan.vertices, data.scan.faces);
+    if (k == 4) {  // a ball of 5 cm radius on the glass
+      VertexMatrix v = data.scan.vertices;
+      for (int i = 0; i < v.rows(); ++i) {
+        const Eigen::Vector3d d = Eigen::Vector3d(v.row(i)).normalized();
+        v.row(i) = (0.05 * d + Eigen::Vector3d(0, 0, 0.05)).transpose();
+      }
+      scan = MeshFromArrays(v, data.scan.faces);
+    }
+    if (k == 6) scan = TriMesh();
+    sequence.scans.push_back(scan);
+    sequence.input.framesets.push_back(static_cast<frameset_id_t>(k));
+  }
+  sequence.truth_dir = dir / "truth";
+  WriteGroundTruth(sequence.truth_dir, truth);
+  const std::vector<TriMesh>* scans = &sequence.scans;
+  sequence.input.load = [scans](size_t i) { return (*scans)[i]; };
+  return sequence;
+}
+
+TEST(FitSequence, LeftFootSequenceWithBadFramesIsFittedEvaluatedAndResumed) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "footscan_fit_sequence_test";
+  std::filesystem::remove_all(dir);
+  Sequence sequence = MakeSequence(dir);
+  const std::vector<TriMesh>* scans = &sequence.scans;
+  sequence.input.load = [scans](size_t i) { return (*scans)[i]; };
+  SequenceFitOptions options;
+  options.first_frame.num_betas = -1;
+  options.tracking.num_betas = -1;
+  options.shape_frames = 2;
+  options.min_chunk_frames = 4;  // two chunks of four frames
+  const std::filesystem::path fit_dir = dir / "fit";
+  const SequenceFitSummary summary =
+      FitSequence(sequence.input, DefaultRightFootModel(), options, fit_dir);
+  std::cout << summary.BriefReport();
+  EXPECT_EQ(summary.side, "left");
+  EXPECT_EQ(summary.num_fitted, 6);
+  EXPECT_EQ(summary.num_failed, 2);
+  const FrameFitRecord sphere = ReadFrameRecord(FrameRecordPath(fit_dir, 4));
+  EXPECT_FALSE(sphere.ok);
+  EXPECT_NE(sphere.error.find("foot"), std::string::npos) << sphere.error;
+  const FrameFitRecord empty = ReadFrameRecord(FrameRecordPath(fit_dir, 6));
+  EXPECT_NE(empty.error.find("empty"), std::string::npos) << empty.error;
+  const FrameFitRecord good = ReadFrameRecord(FrameRecordPath(fit_dir, 5));
+  ASSERT_TRUE(good.ok);
+  EXPECT_EQ(good.contact.size(), 266u);
+  EXPECT_TRUE(good.measurements.has_value());
+  EXPECT_EQ(good.params.betas.size(), 20);
+
+  const FitEvaluation evaluation = EvaluateFit(fit_dir, sequence.truth_dir);
+  std::cout << evaluation.Table();
+  EXPECT_EQ(evaluation.num_fitted, 6);
+  EXPECT_EQ(evaluation.num_failed, 2);
+  // The surface and length targets hold on every frame; the forefoot-loaded frames of the
+  // rocking cycle bulge the ball beyond the linear model (docs/fitting.md, measured figures),
+  // so the widths and the contact IoU are held to the looser bounds measured here.
+  EXPECT_LT(evaluation.mean_error_m, 0.002);
+  EXPECT_LT(evaluation.p95_error_m, 0.003);
+  EXPECT_LT(evaluation.max_abs_foot_length_error_m, 0.001);
+  EXPECT_GE(evaluation.mean_contact_iou, 0.85);
+  EXPECT_LT(evaluation.max_abs_ball_width_error_m, 0.004);
+  EXPECT_LT(evaluation.max_abs_heel_width_error_m, 0.002);
+  EXPECT_EQ(evaluation.ToJson()["frames"].size(), 8u);
+
+  // Resume: the good frames are kept, the failed ones tried again (and fail again).
+  const SequenceFitSummary resumed =
+      FitSequence(sequence.input, DefaultRightFootModel(), options, fit_dir);
+  EXPECT_EQ(resumed.num_resumed, 6);
+  EXPECT_EQ(resumed.num_fitted, 6);
+  EXPECT_EQ(resumed.side, "left");
+  const nlohmann::json fit_json = ReadJsonFile(fit_dir / "fit.json");
+  EXPECT_EQ(fit_json["format"], "footscan-fit");
+  EXPECT_EQ(fit_json["frames"].size(), 8u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(FitSequence, RecordsAreReadBackAndBadRecordsNamed) {
+  FrameFitRecord record;
+  record.frameset = 3;
+  record.ok = true;
+  record.side = "right";
+  record.params = FootFitParams::Zero(*DefaultRightFootModel(), 2);
+  record.params.pose[4] = 0.25;
+  record.params.betas << 1.5, -0.5;
+  record.contact = {1, 0, 1};
+  record.residuals.scan_to_model_rms_m = 0.0004;
+  const FrameFitRecord back = FrameFitRecord::FromJson(record.ToJson(), "x.json");
+  EXPECT_EQ(back.frameset, 3u);
+  EXPECT_EQ(back.params.pose.size(), 36);
+  EXPECT_DOUBLE_EQ(back.params.pose[4], 0.25);
+  EXPECT_DOUBLE_EQ(back.params.betas[0], 1.5);
+  EXPECT_EQ(back.contact, record.contact);
+  EXPECT_DOUBLE_EQ(back.residuals.scan_to_model_rms_m, 0.0004);
+  nlohmann::json bad = record.ToJson();
+  bad["version"] = 7;
+  try {
+    FrameFitRecord::FromJson(bad, "frames/000003.json");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("frames/000003.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("version"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ReconFrames("/nonexistent/recon"), NotFound);
+}
+
+}  // namespace
+}  // namespace footscan
