@@ -29,6 +29,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kMinAboveGlass = 1e-6;  // clamped points sit 1 um above the glass top
+constexpr int kRoiScale = 4;              // the ROI is found on the mask at 1/4 resolution
 double Seconds(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -92,6 +93,10 @@ PodStereo::PodStereo(const Rig& rig, PodRectification rect, const ScanVolume& vo
       options_(options) {
   options_.Check();
   volume_.Check();
+  const cv::Size small((rect_.width + kRoiScale - 1) / kRoiScale,
+                       (rect_.height + kRoiScale - 1) / kRoiScale);
+  cv::resize(rect_.views[0].map_x, roi_map_x_, small, 0, 0, cv::INTER_NEAREST);
+  cv::resize(rect_.views[0].map_y, roi_map_y_, small, 0, 0, cv::INTER_NEAREST);
 }
 
 PodDepthResult PodStereo::Compute(const PodImages& images) const {
@@ -116,20 +121,24 @@ PodDepthResult PodStereo::Compute(const PodImages& images) const {
                                ? cv::Mat(cameras_[0].height, cameras_[0].width, CV_8UC1,
                                          cv::Scalar(255))
                                : ToCvMat(images.ref_mask);
-  const cv::Mat full_mask =
-      RemapCrop(ref_mask, rect_.views[0], 0, 0, rect_.width, rect_.height, cv::INTER_NEAREST);
+  cv::Mat small_mask;
+  cv::remap(ref_mask, small_mask, roi_map_x_, roi_map_y_, cv::INTER_NEAREST, cv::BORDER_CONSTANT,
+            cv::Scalar(0));
   std::vector<cv::Point> nonzero;
-  cv::findNonZero(full_mask, nonzero);
+  cv::findNonZero(small_mask, nonzero);
   if (nonzero.empty()) {
     summary.note = "empty mask: no foreground in the reference camera";
     summary.rectify_seconds = Seconds(start);
     return result;
   }
-  const cv::Rect box = cv::boundingRect(nonzero);
-  const int margin = options_.roi_margin_px + options_.match.zncc_window_px;
-  const int x0 = std::max(0, box.x - margin), y0 = std::max(0, box.y - margin);
-  const int x1 = std::min(rect_.width, box.x + box.width + margin);
-  const int y1 = std::min(rect_.height, box.y + box.height + margin);
+  const cv::Rect small_box = cv::boundingRect(nonzero);
+  const int margin = options_.roi_margin_px + options_.match.zncc_window_px + kRoiScale;
+  const int x0 = std::max(0, small_box.x * kRoiScale - margin);
+  const int y0 = std::max(0, small_box.y * kRoiScale - margin);
+  const int x1 = std::min(rect_.width, (small_box.x + small_box.width) * kRoiScale + margin);
+  const int y1 = std::min(rect_.height, (small_box.y + small_box.height) * kRoiScale + margin);
+  const cv::Mat roi_mask =
+      RemapCrop(ref_mask, rect_.views[0], x0, y0, x1 - x0, y1 - y0, cv::INTER_NEAREST);
   summary.roi_width = x1 - x0;
   summary.roi_height = y1 - y0;
   const cv::Mat ref_full = ToCvMat(images.ref_image), other_full = ToCvMat(images.other_image);
@@ -149,8 +158,7 @@ PodDepthResult PodStereo::Compute(const PodImages& images) const {
     right = RemapCrop(other_full, rect_.views[1], crop_x - min_disparity, y0, width, height,
                       cv::INTER_LINEAR);
     crop_mask = cv::Mat(height, width, CV_8UC1, cv::Scalar(0));
-    full_mask(cv::Rect(x0, y0, x1 - x0, height))
-        .copyTo(crop_mask(cv::Rect(x0 - crop_x, 0, x1 - x0, height)));
+    roi_mask.copyTo(crop_mask(cv::Rect(x0 - crop_x, 0, x1 - x0, height)));
   };
   make_crops();
   summary.rectify_seconds = Seconds(start);

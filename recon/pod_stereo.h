@@ -89,6 +89,7 @@ class PodStereo {
   PodRectification rect_;
   CameraRayModel ref_model_, other_model_;
   RigCamera cameras_[2];
+  cv::Mat1f roi_map_x_, roi_map_y_;  // the reference map at 1/4 resolution, to find the ROI
   ScanVolume volume_;
   PodStereoOptions options_;
 };

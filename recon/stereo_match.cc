@@ -74,6 +74,36 @@ cv::Mat1f RunSgbm(const cv::Mat& left, const cv::Mat& right, int num_disparities
   return out;
 }
 
+// Sum of l(y + i, x + j) r(y + i, xr + j) over the window centred on (x, y) and (xr, y); the
+// compile-time side lets the compiler unroll and vectorise the common sizes.
+template <int kSide>
+float WindowDot(const cv::Mat1f& l, const cv::Mat1f& r, int y, int x, int xr) {
+  constexpr int kHalf = kSide / 2;
+  float sum = 0.f;
+  for (int dy = -kHalf; dy <= kHalf; ++dy) {
+    const float* lp = l[y + dy] + x - kHalf;
+    const float* rp = r[y + dy] + xr - kHalf;
+    for (int dx = 0; dx < kSide; ++dx) sum += lp[dx] * rp[dx];
+  }
+  return sum;
+}
+
+float WindowDot(int side, const cv::Mat1f& l, const cv::Mat1f& r, int y, int x, int xr) {
+  switch (side) {
+    case 5: return WindowDot<5>(l, r, y, x, xr);
+    case 7: return WindowDot<7>(l, r, y, x, xr);
+    default: break;
+  }
+  const int half = side / 2;
+  float sum = 0.f;
+  for (int dy = -half; dy <= half; ++dy) {
+    const float* lp = l[y + dy] + x - half;
+    const float* rp = r[y + dy] + xr - half;
+    for (int dx = 0; dx < side; ++dx) sum += lp[dx] * rp[dx];
+  }
+  return sum;
+}
+
 }  // namespace
 
 std::optional<DisparityRange> EstimateDisparityRange(const cv::Mat& left, const cv::Mat& right,
@@ -174,12 +204,7 @@ DisparityResult MatchRectifiedPair(const cv::Mat& left, const cv::Mat& right, co
           scores[i] = -1.f;
           continue;
         }
-        float cross = 0.f;
-        for (int dy = -half; dy <= half; ++dy) {
-          const float* lp = l[y + dy] + x - half;
-          const float* rp = r[y + dy] + xr - half;
-          for (int dx = 0; dx < options.zncc_window_px; ++dx) cross += lp[dx] * rp[dx];
-        }
+        const float cross = WindowDot(options.zncc_window_px, l, r, y, x, xr);
         scores[i] = (cross * inv_area - mean_l(y, x) * mean_r(y, xr)) / std::sqrt(var_l * var_r);
       }
       if (!ok) continue;
