@@ -1,7 +1,9 @@
 // calib_benchmark: the whole lab-rig calibration (12 cameras, 4 of them under the glass) from
 // synthetic corner observations with 0.2 px noise: per-camera initialisation, view graph and
 // the refractive bundle adjustment, for 50 and 200 board poses (issue 7: 200 poses <= 60 s on
-// 2 cores). Covariance is timed separately.
+// 2 cores). Covariance is timed separately. The scene is MakeSyntheticCalibration's: a quarter
+// of the poses held under the glass (seen through it from above), 0.2 px noise per axis. CPU
+// time is the process's (all solver threads), so that a loaded machine can be read too.
 #include <benchmark/benchmark.h>
 
 #include "calib/calibrate.h"
@@ -33,6 +35,8 @@ BENCHMARK(BM_CalibrateLabRig)
     ->Args({200, 0})
     ->Args({200, 1})
     ->Unit(benchmark::kSecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
     ->Iterations(1);
 
 }  // namespace
