@@ -209,6 +209,10 @@ FramesetRecon ReconPipeline::Reconstruct(const std::vector<CameraImage>& images,
   s.consistent_samples = depth.summary.samples;
   s.depth_seconds = depth.summary.stereo_seconds;
   s.consistency_seconds = depth.summary.consistency_seconds;
+  if (s.consistent_samples == 0) {
+    throw FailedPrecondition(fmt::format("no depth from any of the {} pods ({}):\n{}", s.num_pods,
+                                         fmt::join(s.notes, "; "), depth.summary.FullReport()));
+  }
 
   // Fusion, meshing, cleanup.
   FusionResult fused = FuseDepthMaps(rig_, depth.depth_maps, options_.FusionOptionsFor(rig_));

@@ -74,12 +74,12 @@ void RemoveStaleTemporaries(const std::filesystem::path& frames_dir) {
 }
 
 // The record of a frame an earlier run finished, if it may be kept.
-std::optional<FrameRecord> FinishedRecord(const std::filesystem::path& frames_dir,
+std::optional<ReconFrameRecord> FinishedRecord(const std::filesystem::path& frames_dir,
                                           frameset_id_t frameset, const ReconOptions& options) {
   const std::filesystem::path path = frames_dir / (FrameFileStem(frameset) + ".json");
   if (!std::filesystem::exists(path)) return std::nullopt;
   try {
-    FrameRecord record = ReadFrameRecord(path);
+    ReconFrameRecord record = ReadReconFrameRecord(path);
     if (record.status != ReconFrameStatus::kOk || record.summary.backend != options.backend ||
         record.summary.refraction != options.refraction ||
         record.frameset != frameset || !std::filesystem::exists(frames_dir / record.mesh_file)) {
@@ -112,7 +112,7 @@ void AddStageTimes(FramesetReconSummary& total, const FramesetReconSummary& s) {
 
 // One frameset on its way through the pipeline.
 struct FrameWork {
-  FrameRecord record;
+  ReconFrameRecord record;
   std::vector<CameraImage> images;
   std::string read_error;  // set when the frameset could not be read
   std::chrono::steady_clock::time_point start;
@@ -155,7 +155,7 @@ FrameRange ParseFrameRange(const std::string& text) {
 
 std::string FrameFileStem(frameset_id_t frameset) { return fmt::format("{:06d}", frameset); }
 
-nlohmann::json FrameRecord::ToJson() const {
+nlohmann::json ReconFrameRecord::ToJson() const {
   return {{"format", kReconFrameFormat},
           {"version", kReconOutputVersion},
           {"frameset", frameset},
@@ -169,7 +169,7 @@ nlohmann::json FrameRecord::ToJson() const {
           {"summary", summary.ToJson()}};
 }
 
-FrameRecord FrameRecord::FromJson(const nlohmann::json& json, const std::string& file) {
+ReconFrameRecord ReconFrameRecord::FromJson(const nlohmann::json& json, const std::string& file) {
   const JsonReader root(json, file);
   if (root.Get<std::string>("format") != kReconFrameFormat) {
     root.Fail("format", fmt::format("expected \"{}\"", kReconFrameFormat));
@@ -177,7 +177,7 @@ FrameRecord FrameRecord::FromJson(const nlohmann::json& json, const std::string&
   if (root.Get<int>("version") != kReconOutputVersion) {
     root.Fail("version", fmt::format("expected {} (this footscan reads only that)", kReconOutputVersion));
   }
-  FrameRecord record;
+  ReconFrameRecord record;
   record.frameset = root.Get<frameset_id_t>("frameset");
   record.index = root.Get<size_t>("index");
   record.time_s = root.Get<double>("time_s");
@@ -195,21 +195,21 @@ FrameRecord FrameRecord::FromJson(const nlohmann::json& json, const std::string&
   return record;
 }
 
-FrameRecord ReadFrameRecord(const std::filesystem::path& path) {
-  return FrameRecord::FromJson(ReadJsonFile(path), path.string());
+ReconFrameRecord ReadReconFrameRecord(const std::filesystem::path& path) {
+  return ReconFrameRecord::FromJson(ReadJsonFile(path), path.string());
 }
 
-std::vector<FrameRecord> ReadFrameRecords(const std::filesystem::path& out_dir) {
+std::vector<ReconFrameRecord> ReadReconFrameRecords(const std::filesystem::path& out_dir) {
   const std::filesystem::path frames_dir = out_dir / "frames";
-  std::vector<FrameRecord> records;
+  std::vector<ReconFrameRecord> records;
   if (!std::filesystem::is_directory(frames_dir)) return records;
   for (const auto& entry : std::filesystem::directory_iterator(frames_dir)) {
     const std::string name = entry.path().filename().string();
     if (entry.path().extension() != ".json" || name.front() == '.') continue;
-    records.push_back(ReadFrameRecord(entry.path()));
+    records.push_back(ReadReconFrameRecord(entry.path()));
   }
   std::sort(records.begin(), records.end(),
-            [](const FrameRecord& a, const FrameRecord& b) { return a.frameset < b.frameset; });
+            [](const ReconFrameRecord& a, const ReconFrameRecord& b) { return a.frameset < b.frameset; });
   return records;
 }
 
@@ -222,7 +222,7 @@ void SessionReconOptions::Check() const {
 
 nlohmann::json SessionReconSummary::ToJson() const {
   nlohmann::json frame_list = nlohmann::json::array();
-  for (const FrameRecord& record : records) {
+  for (const ReconFrameRecord& record : records) {
     frame_list.push_back({{"frameset", record.frameset},
                           {"index", record.index},
                           {"status", record.status == ReconFrameStatus::kOk ? "ok" : "failed"},
@@ -267,7 +267,7 @@ std::string SessionReconSummary::BriefReport() const {
   if (!skipped_cameras.empty()) {
     text += fmt::format("  left out uncalibrated cameras {}\n", fmt::join(skipped_cameras, ", "));
   }
-  for (const FrameRecord& record : records) {
+  for (const ReconFrameRecord& record : records) {
     if (record.status == ReconFrameStatus::kFailed) {
       text += fmt::format("  frameset {} failed: {}\n", record.frameset, record.error);
     }
@@ -278,12 +278,12 @@ std::string SessionReconSummary::BriefReport() const {
 namespace {
 
 // Runs the frames in `todo` through the pipeline; returns their records in completion order.
-std::vector<FrameRecord> RunFrames(const SessionReader& reader, const ReconPipeline& pipeline,
+std::vector<ReconFrameRecord> RunFrames(const SessionReader& reader, const ReconPipeline& pipeline,
                                    const std::vector<size_t>& todo,
                                    const std::vector<bool>& calibrated, bool skip_uncalibrated,
                                    const std::filesystem::path& frames_dir, int frames_in_flight,
                                    ProgressReporter& progress) {
-  std::vector<FrameRecord> done;
+  std::vector<ReconFrameRecord> done;
   size_t next = 0;
   const auto read = [&](tbb::flow_control& control) -> std::shared_ptr<FrameWork> {
     if (next == todo.size()) {
@@ -314,7 +314,7 @@ std::vector<FrameRecord> RunFrames(const SessionReader& reader, const ReconPipel
     return work;
   };
   const auto reconstruct = [&](std::shared_ptr<FrameWork> work) -> std::shared_ptr<FrameWork> {
-    FrameRecord& record = work->record;
+    ReconFrameRecord& record = work->record;
     std::optional<FramesetRecon> recon;
     record.error = work->read_error;
     if (record.error.empty()) {
@@ -396,7 +396,7 @@ SessionReconSummary ReconstructSession(const std::filesystem::path& session_dir,
   std::vector<size_t> todo;
   for (size_t index = summary.frames.first; index < summary.frames.end; ++index) {
     const frameset_id_t id = reader->frameset_entry(index).id;
-    if (std::optional<FrameRecord> record = FinishedRecord(frames_dir, id, options.recon)) {
+    if (std::optional<ReconFrameRecord> record = FinishedRecord(frames_dir, id, options.recon)) {
       summary.records.push_back(std::move(*record));
       ++summary.num_skipped;
     } else {
@@ -407,19 +407,19 @@ SessionReconSummary ReconstructSession(const std::filesystem::path& session_dir,
   if (!todo.empty()) {
     const ReconPipeline pipeline(rig, options.recon);
     ProgressReporter progress("reconstruct", todo.size(), options.progress);
-    std::vector<FrameRecord> computed =
+    std::vector<ReconFrameRecord> computed =
         RunFrames(*reader, pipeline, todo, calibrated, options.skip_uncalibrated_cameras,
                   frames_dir, options.frames_in_flight, progress);
     progress.Finish();
     summary.num_computed = computed.size();
-    for (FrameRecord& record : computed) {
+    for (ReconFrameRecord& record : computed) {
       if (record.status == ReconFrameStatus::kOk) AddStageTimes(summary.stage_totals, record.summary);
       summary.records.push_back(std::move(record));
     }
   }
   std::sort(summary.records.begin(), summary.records.end(),
-            [](const FrameRecord& a, const FrameRecord& b) { return a.index < b.index; });
-  for (const FrameRecord& record : summary.records) {
+            [](const ReconFrameRecord& a, const ReconFrameRecord& b) { return a.index < b.index; });
+  for (const ReconFrameRecord& record : summary.records) {
     ++(record.status == ReconFrameStatus::kOk ? summary.num_ok : summary.num_failed);
   }
   summary.seconds = SecondsSince(start);

@@ -52,7 +52,7 @@ FrameRange ParseFrameRange(const std::string& text);
 enum class ReconFrameStatus { kOk, kFailed };
 
 // OUT/frames/NNNNNN.json.
-struct FrameRecord {
+struct ReconFrameRecord {
   frameset_id_t frameset = 0;   // the session's frameset id (names the files)
   size_t index = 0;             // position in the session
   double time_s = 0.0;          // since the session's first frameset
@@ -64,15 +64,15 @@ struct FrameRecord {
   FramesetReconSummary summary; // stage times and counts (zero when failed)
 
   nlohmann::json ToJson() const;
-  static FrameRecord FromJson(const nlohmann::json& json, const std::string& file);
+  static ReconFrameRecord FromJson(const nlohmann::json& json, const std::string& file);
 };
 
 std::string FrameFileStem(frameset_id_t frameset);  // "000042"
 
 // Reads one record (IoError, ParseError naming the file and field).
-FrameRecord ReadFrameRecord(const std::filesystem::path& path);
+ReconFrameRecord ReadReconFrameRecord(const std::filesystem::path& path);
 // Every OUT/frames/*.json, sorted by frameset id (none: empty).
-std::vector<FrameRecord> ReadFrameRecords(const std::filesystem::path& out_dir);
+std::vector<ReconFrameRecord> ReadReconFrameRecords(const std::filesystem::path& out_dir);
 
 struct SessionReconOptions {
   ReconOptions recon;
@@ -99,7 +99,7 @@ struct SessionReconSummary {
   int threads = 0;
   double seconds = 0.0;              // wall time of this run
   FramesetReconSummary stage_totals; // sums over the frames computed in this run (ok ones)
-  std::vector<FrameRecord> records;  // every frame of the range, by frameset id
+  std::vector<ReconFrameRecord> records;  // every frame of the range, by frameset id
 
   nlohmann::json ToJson() const;
   std::string BriefReport() const;   // a few lines for people

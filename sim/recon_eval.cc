@@ -195,6 +195,7 @@ ReconEvalStats ReconEvalStats::From(const std::vector<const FrameEvalSamples*>& 
   stats.accuracy_mean_mm = 1e3 * Mean(accuracy);
   stats.completeness = ShareWithin(coverage, threshold);
   stats.completeness_sole = ShareWithin(sole, threshold);
+  stats.sole_distance_median_mm = 1e3 * Percentile(sole, 0.5);
   stats.contact_height_median_mm = 1e3 * Percentile(abs_height, 0.5);
   stats.contact_height_p95_mm = 1e3 * Percentile(abs_height, 0.95);
   stats.contact_height_max_mm = 1e3 * Percentile(abs_height, 1.0);
@@ -212,6 +213,7 @@ nlohmann::json ReconEvalStats::ToJson() const {
           {"accuracy_mean_mm", accuracy_mean_mm},
           {"completeness", completeness},
           {"completeness_sole", completeness_sole},
+          {"sole_distance_median_mm", sole_distance_median_mm},
           {"contact_height_median_mm", contact_height_median_mm},
           {"contact_height_p95_mm", contact_height_p95_mm},
           {"contact_height_max_mm", contact_height_max_mm},
@@ -255,7 +257,7 @@ ReconEval EvaluateReconOutput(const std::filesystem::path& recon_dir,
                               const std::filesystem::path& truth_dir,
                               const ReconEvalOptions& options) {
   options.Check();
-  const std::vector<FrameRecord> records = ReadFrameRecords(recon_dir);
+  const std::vector<ReconFrameRecord> records = ReadReconFrameRecords(recon_dir);
   if (records.empty()) {
     throw NotFound(fmt::format("{}: no frame summaries in {}/frames; run footscan reconstruct first",
                                recon_dir.string(), recon_dir.string()));
@@ -266,7 +268,7 @@ ReconEval EvaluateReconOutput(const std::filesystem::path& recon_dir,
 
   ReconEval eval;
   std::vector<FrameEvalSamples> samples;
-  for (const FrameRecord& record : records) {
+  for (const ReconFrameRecord& record : records) {
     if (record.status != ReconFrameStatus::kOk) {
       ++eval.num_failed_frames;
       continue;

@@ -60,6 +60,7 @@ struct ReconEvalStats {
   double accuracy_mean_mm = 0.0;
   double completeness = 0.0;       // fraction in [0, 1]
   double completeness_sole = 0.0;  // fraction in [0, 1]
+  double sole_distance_median_mm = 0.0;  // true sole samples to the scan
   double contact_height_median_mm = 0.0;  // of |z|
   double contact_height_p95_mm = 0.0;     // of |z|
   double contact_height_max_mm = 0.0;     // of |z|

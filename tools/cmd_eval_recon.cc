@@ -1,0 +1,58 @@
+// `footscan eval recon OUT --truth TRUTH [--json]`: a reconstruction output folder (footscan
+// reconstruct) against the simulator's ground truth (footscan sim render / sim record):
+// accuracy (scan to true surface: median, 95th percentile, mm), completeness within 1 mm
+// (overall and on the sole) and the scan's height where the true sole touches the glass, per
+// frame and pooled (sim/recon_eval.h has the definitions).
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "sim/recon_eval.h"
+#include "tools/command_registry.h"
+
+namespace footscan {
+namespace {
+
+struct EvalReconArguments {
+  std::string output;
+  std::string truth;
+  double threshold_mm = 1.0;
+};
+
+void SetupEvalRecon(CLI::App& app, const GlobalOptions& global) {
+  // `footscan eval` is shared with the other modules' evaluations (get or add).
+  CLI::App* eval = nullptr;
+  try {
+    eval = app.get_subcommand("eval");
+  } catch (const CLI::OptionNotFound&) {
+    eval = nullptr;
+  }
+  if (eval == nullptr) {
+    eval = app.add_subcommand("eval", "Evaluate results against ground truth");
+    eval->require_subcommand(1);
+  }
+  auto args = std::make_shared<EvalReconArguments>();
+  CLI::App* recon = eval->add_subcommand(
+      "recon", "Accuracy and completeness of reconstructed meshes against the simulator truth");
+  recon->add_option("output", args->output, "Output folder of footscan reconstruct")->required();
+  recon->add_option("--truth", args->truth, "Ground-truth folder (truth.json)")->required();
+  recon->add_option("--threshold-mm", args->threshold_mm, "Completeness threshold, mm")
+      ->check(CLI::PositiveNumber);
+  recon->callback([args, &global] {
+    ReconEvalOptions options;
+    options.completeness_threshold_m = 1e-3 * args->threshold_mm;
+    const ReconEval result = EvaluateReconOutput(args->output, args->truth, options);
+    if (global.json) {
+      std::cout << result.ToJson().dump(2) << "\n";
+    } else {
+      std::cout << result.Report();
+    }
+  });
+}
+
+const bool kRegistered = RegisterCommand("eval-recon", &SetupEvalRecon);
+
+}  // namespace
+}  // namespace footscan
