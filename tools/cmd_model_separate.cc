@@ -38,14 +38,15 @@ void SetupModelSeparate(CLI::App& model_app, const GlobalOptions& global) {
   separate->add_option("--seed", args->options.seed, "Seed of the shape samples");
   separate->add_option("-o,--output", args->output, "Part model to write (.npz)")->required();
   separate->callback([args, &global] {
-    const SuprModel full = LoadSuprModel(args->full_file);
     const BodyPart part = ParseBodyPart(args->part);
     std::vector<int> vertices;
     std::string source;
-    if (!args->vertices_file.empty()) {
+    if (!args->vertices_file.empty()) {  // a bad list fails before the (large) model loads
       vertices = ReadVertexList(args->vertices_file);
       source = args->vertices_file;
-    } else {
+    }
+    const SuprModel full = LoadSuprModel(args->full_file);
+    if (args->vertices_file.empty()) {
       const int root = PartRootJoint(full, part);
       vertices = VerticesSkinnedBelow(full, root);
       source = fmt::format("region rule: vertices skinned below joint {}", root);
