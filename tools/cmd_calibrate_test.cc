@@ -78,6 +78,7 @@ TEST(CmdCalibrateTest, ImagesWriteRigReportAndExports) {
     EXPECT_TRUE(std::filesystem::exists(report / "opencv" / (camera.name + ".yaml")));
   }
   EXPECT_TRUE(std::filesystem::exists(report / "residual_histogram.png"));
+  EXPECT_TRUE(std::filesystem::exists(report / "report.html"));
   EXPECT_TRUE(std::filesystem::exists(report / "report.md"));
   for (const char* name : {"cameras.txt", "images.txt", "points3D.txt"}) {
     EXPECT_TRUE(std::filesystem::exists(report / "colmap" / name)) << name;
