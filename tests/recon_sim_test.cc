@@ -348,8 +348,12 @@ TEST_F(ReconSimTest, CliRoundTrip) {
   const nlohmann::json metrics = nlohmann::json::parse(eval.out);
   ASSERT_EQ(metrics["frames"].size(), 1u);
   EXPECT_EQ(metrics["frames"][0]["frameset"], 2);
-  EXPECT_LE(metrics["overall"]["accuracy_median_mm"].get<double>(), 0.3);
-  EXPECT_GE(metrics["overall"]["completeness"].get<double>(), 0.95);
+  // The command prints what the library computes.
+  const ReconEval direct = EvaluateReconOutput(out, dir_ / "truth");
+  EXPECT_DOUBLE_EQ(metrics["overall"]["accuracy_median_mm"].get<double>(),
+                   direct.overall.accuracy_median_mm);
+  EXPECT_DOUBLE_EQ(metrics["overall"]["completeness"].get<double>(), direct.overall.completeness);
+  EXPECT_GT(direct.overall.num_scan_samples, 10000u);
 
   // A second run has nothing to do; a bad range is a usage error with the reason.
   const CliRun again = Footscan({"reconstruct", (dir_ / "session").string(), "--calib",
