@@ -21,7 +21,7 @@ namespace {
 
 struct FitArgs {
   std::string session, recon, output, model, side = "auto";
-  int num_betas = 10;
+  int num_betas = -1;  // all of the model's: the loaded heel's width needs them
   int shape_frames = 4;
   bool restart = false;
 };
@@ -71,8 +71,8 @@ void SetupFit(CLI::App& app, const GlobalOptions& global) {
   fit->add_option("--model", args->model, "SUPR-Foot model .npz (default: footscan's own)");
   fit->add_option("--side", args->side, "auto, right or left")
       ->check(CLI::IsMember({"auto", "right", "left"}));
-  fit->add_option("--betas", args->num_betas, "Shape coefficients to fit")
-      ->check(CLI::Range(0, 300));
+  fit->add_option("--betas", args->num_betas, "Shape coefficients to fit (-1: all)")
+      ->check(CLI::Range(-1, 300));
   fit->add_option("--shape-frames", args->shape_frames, "Frames of the shape estimate")
       ->check(CLI::Range(1, 1000));
   fit->add_flag("--restart", args->restart, "Fit every frame again (no resume)");
