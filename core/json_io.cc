@@ -26,6 +26,10 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
     }
     throw ParseError(path.string(), fmt::format("line {}, column {}", line, column),
                      "invalid JSON (" + std::string(e.what()) + ")");
+  } catch (const nlohmann::json::exception& e) {
+    // A number beyond double's range ("1e400") is out_of_range, not parse_error (found by
+    // fuzz/json_fuzz): still a bad file, not a crash.
+    throw ParseError(path.string(), "", "invalid JSON (" + std::string(e.what()) + ")");
   }
 }
 

@@ -41,6 +41,20 @@ TEST_F(JsonIoTest, SyntaxErrorNamesFileLineAndColumn) {
   EXPECT_NE(message.find("bad.json: line 3, column 8"), std::string::npos) << message;
 }
 
+// Found by fuzz/json_fuzz: a number beyond double's range threw nlohmann's out_of_range out of
+// ReadJsonFile (std::terminate in the fuzzer); it is a ParseError naming the file.
+TEST_F(JsonIoTest, NumberOutOfRangeIsAParseError) {
+  const auto path = Write("huge.json", "{\"fx\": 777.777777e77777}");
+  try {
+    ReadJsonFile(path);
+    ADD_FAILURE() << "expected a ParseError";
+  } catch (const ParseError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("number overflow"), std::string::npos) << message;
+  }
+}
+
 TEST_F(JsonIoTest, MissingFileIsAnIoError) {
   EXPECT_THROW(ReadJsonFile(dir_ / "none.json"), IoError);
 }
