@@ -98,24 +98,50 @@ DepthStageResult DepthStage::Run(const CameraImages& images, const CameraImages&
       }
     }
   }
+  // A pod camera without an image (a dropped frame) skips its pod with a note; the other pods
+  // of the frameset are still computed.
   std::vector<PodImages> inputs(pods_.size());
+  std::vector<std::string> skip_notes(pods_.size());
   for (size_t p = 0; p < pods_.size(); ++p) {
     const PodRectification& rect = pods_[p].rectification();
     for (int k = 0; k < 2; ++k) {
       const camera_id_t id = rect.views[k].camera_id;
       const ImageView image = Find(images, id);
-      if (image.empty()) {
-        throw NotFound(fmt::format(
-            "DepthStage: no image for camera {} ('{}') of pod '{}': every pod camera needs one",
-            id, rig_.Camera(id).name, rect.pod));
+      if (image.empty() && skip_notes[p].empty()) {
+        skip_notes[p] = fmt::format("no image for camera {} ('{}'): pod skipped", id,
+                                    rig_.Camera(id).name);
       }
       (k == 0 ? inputs[p].ref_image : inputs[p].other_image) = image;
       (k == 0 ? inputs[p].ref_mask : inputs[p].other_mask) = Find(masks, id);
     }
   }
+  size_t num_skipped = 0;
+  for (const std::string& note : skip_notes) num_skipped += note.empty() ? 0 : 1;
+  if (num_skipped == pods_.size()) {
+    throw NotFound(fmt::format(
+        "DepthStage: no pod of rig '{}' has images for both its cameras ({}): the frameset "
+        "holds none of the pods' cameras' frames",
+        rig_.name, fmt::join(skip_notes, "; ")));
+  }
   DepthStageResult result;
   std::vector<PodDepthResult> pod_results(pods_.size());
-  ParallelFor(0, pods_.size(), [&](size_t p) { pod_results[p] = pods_[p].Compute(inputs[p]); });
+  ParallelFor(0, pods_.size(), [&](size_t p) {
+    if (skip_notes[p].empty()) {
+      pod_results[p] = pods_[p].Compute(inputs[p]);
+      return;
+    }
+    const PodRectification& rect = pods_[p].rectification();
+    const RigCamera& ref = rig_.Camera(rect.views[0].camera_id);
+    PodDepthResult& skipped = pod_results[p];
+    skipped.depth.camera_id = ref.id;
+    skipped.depth.pod = rect.pod;
+    skipped.depth.width = ref.width;
+    skipped.depth.height = ref.height;
+    skipped.summary.pod = rect.pod;
+    skipped.summary.ref_camera = ref.id;
+    skipped.summary.other_camera = rect.views[1].camera_id;
+    skipped.summary.note = skip_notes[p];
+  });
   DepthStageSummary& summary = result.summary;
   summary.stereo_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -56,9 +56,10 @@ class DepthStage {
   // cameras, an invalid rig or bad options). Cost: about 0.1 s per pod.
   DepthStage(const Rig& rig, const DepthStageOptions& options);
 
-  // Depth of one frameset. `images` must hold an 8-bit mono image of the rig's size for every
-  // pod camera (NotFound naming the camera otherwise; InvalidArgument for an image of a camera
-  // the rig does not have). `masks` (optional, per camera, 255 = foreground) restrict matching;
+  // Depth of one frameset. `images` holds an 8-bit mono image of the rig's size per pod camera;
+  // a pod with a camera missing from `images` (a dropped frame) is skipped: an empty map and a
+  // note in its summary. NotFound when no pod has both images; InvalidArgument for an image of
+  // a camera the rig does not have. `masks` (optional, per camera, 255 = foreground) restrict matching;
   // a pod whose reference mask is empty yields an empty map and a note in its summary, and if
   // every pod's mask is empty the call throws FailedPrecondition (foot not in view).
   DepthStageResult Run(const CameraImages& images, const CameraImages& masks = {}) const;

@@ -174,7 +174,7 @@ TEST(DepthStageTest, BadInputGivesClearErrors) {
               std::string::npos) << error.what();
   }
   const DepthStage stage(depth_test::SubRig(frameset.rig, {1, 2}), DepthStageOptions{});
-  // A pod camera without an image.
+  // The only pod has a camera without an image: nothing to compute.
   CameraImages images = {{1, frameset.images.at(1)}};
   EXPECT_THROW(stage.Run(images), NotFound);
   // An image of a camera the rig does not have.
@@ -223,6 +223,29 @@ TEST(DepthStageTest, EmptyMaskOfOnePodGivesAnEmptyMapWithANote) {
   EXPECT_GT(MapOf(result, "above-0").samples.size(), 10000u);
   EXPECT_TRUE(MapOf(result, "below-heel").samples.empty());
   EXPECT_EQ(result.summary.pods[1].note, "empty mask: no foreground in the reference camera");
+}
+
+// A dropped frame (one pod camera without an image) skips that pod with a note; the other
+// pod is still computed.
+TEST(DepthStageTest, PodWithAMissingImageIsSkippedWithANote) {
+  const RenderedFrameset& frameset = Frameset();
+  const Rig rig = depth_test::SubRig(frameset.rig, {1, 2, 9, 10});
+  CameraImages images = frameset.images;
+  CameraImages masks = frameset.masks;
+  for (camera_id_t id : {3, 4, 10}) {
+    images.erase(id);
+    masks.erase(id);
+  }
+  DepthStageOptions options;
+  options.check_consistency = false;
+  const DepthStageResult result = DepthStage(rig, options).Run(images, masks);
+  ASSERT_EQ(result.depth_maps.size(), 2u);
+  EXPECT_GT(MapOf(result, "above-0").samples.size(), 10000u);
+  EXPECT_TRUE(MapOf(result, "below-heel").samples.empty());
+  EXPECT_EQ(MapOf(result, "below-heel").camera_id, 9u);
+  EXPECT_EQ(result.summary.pods[1].note, "no image for camera 10 ('" + rig.Camera(10).name +
+                                             "'): pod skipped");
+  EXPECT_EQ(result.summary.samples, MapOf(result, "above-0").samples.size());
 }
 
 }  // namespace
