@@ -95,6 +95,14 @@ std::optional<BoardDefinition::Problem> BoardDefinition::FindProblem() const {
   if (id.empty()) return problem("id", "must not be empty");
   if (squares_x < 2) return problem("squares_x", fmt::format("must be >= 2, got {}", squares_x));
   if (squares_y < 2) return problem("squares_y", fmt::format("must be >= 2, got {}", squares_y));
+  // A printed board of more than 1000 squares a side is no calibration target; the bound keeps
+  // corner counts (and what is allocated from them) far from int overflow.
+  if (squares_x > kMaxBoardSquares) {
+    return problem("squares_x", fmt::format("must be <= {}, got {}", kMaxBoardSquares, squares_x));
+  }
+  if (squares_y > kMaxBoardSquares) {
+    return problem("squares_y", fmt::format("must be <= {}, got {}", kMaxBoardSquares, squares_y));
+  }
   if (!(square_size_m > 0.0) || !std::isfinite(square_size_m)) {
     return problem("square_size_m", fmt::format("must be > 0 (metres), got {}", square_size_m));
   }

@@ -35,6 +35,9 @@
 
 namespace footscan {
 
+// Upper bound of squares_x and squares_y a board file may give (checked on load).
+inline constexpr int kMaxBoardSquares = 1000;
+
 inline constexpr int kBoardFormatVersion = 1;
 inline constexpr std::string_view kBoardFormatName = "footscan-board";
 

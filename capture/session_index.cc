@@ -40,6 +40,7 @@ class Cursor {
   }
   void SetEnd(size_t end) { end_ = end; }
   size_t pos() const { return pos_; }
+  size_t remaining() const { return end_ > pos_ ? end_ - pos_ : 0; }
   Status Error(const std::string& what) const {
     return Status(StatusCode::kDataLoss,
                   fmt::format("{}: offset {}: {}", file_, pos_, what));
@@ -116,6 +117,15 @@ Expected<SessionIndex> ReadSessionIndex(const std::filesystem::path& file) {
   in.Take(num_framesets);
   in.Take(reserved);
   if (version != kIndexVersion) return in.Error(fmt::format("index version {}", version));
+  // Sizes from the file are checked against what the file can hold before anything is
+  // allocated from them (a camera entry is 16 bytes, a frame entry header + 16, a frameset
+  // entry 24 + 8 per camera).
+  if (n > in.remaining() / 16) {
+    return in.Error(fmt::format("camera count {} exceeds what the file holds", n));
+  }
+  if (num_framesets > in.remaining() / (24 + 8 * static_cast<uint64_t>(n))) {
+    return in.Error(fmt::format("frameset count {} exceeds what the file holds", num_framesets));
+  }
   SessionIndex index;
   std::vector<uint64_t> counts(n);
   index.camera_ids.resize(n);

@@ -8,6 +8,11 @@
 #include "core/logging.h"
 
 namespace footscan {
+namespace {
+// 1 GiB segments: a million of them is a petabyte per camera.
+constexpr uint64_t kMaxSegmentsPerCamera = 1u << 20;
+}  // namespace
+
 
 SessionReader::SessionReader(SessionReader&&) noexcept = default;
 SessionReader& SessionReader::operator=(SessionReader&&) noexcept = default;
@@ -39,6 +44,23 @@ Expected<SessionReader> SessionReader::Open(const std::filesystem::path& folder)
   reader.segments_.resize(n);
   for (size_t slot = 0; slot < n; ++slot) {
     for (const SegmentInfo& info : reader.manifest_.cameras[slot].segments) {
+      // A segment is a plain file of the session folder with a bounded number: an absolute or
+      // `..` path would read outside the session, a huge number would size the table.
+      if (info.number >= kMaxSegmentsPerCamera) {
+        return Status(StatusCode::kDataLoss,
+                      fmt::format("{}: camera {} segment number {}: must be < {}",
+                                  (folder / kManifestFile).string(), slot, info.number,
+                                  kMaxSegmentsPerCamera));
+      }
+      const std::filesystem::path name(info.file);
+      const bool escapes = std::any_of(name.begin(), name.end(),
+                                       [](const std::filesystem::path& part) { return part == ".."; });
+      if (name.empty() || name.is_absolute() || name.has_root_name() || escapes) {
+        return Status(StatusCode::kDataLoss,
+                      fmt::format("{}: camera {} segment file '{}': must be a relative path "
+                                  "inside the session folder",
+                                  (folder / kManifestFile).string(), slot, info.file));
+      }
       Expected<SegmentFile> file = SegmentFile::Open(folder / info.file, info.file);
       if (!file) return file.status();
       auto& list = reader.segments_[slot];

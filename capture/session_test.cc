@@ -2,12 +2,16 @@
 // a lost index, export images.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
+#include "capture/crc32c.h"
 #include "capture/session_reader.h"
 #include "capture/session_test_util.h"
 #include "capture/session_tools.h"
 #include "capture/session_writer.h"
+#include "core/file_util.h"
 #include "core/image.h"
 
 namespace footscan {
@@ -200,6 +204,59 @@ TEST(SessionTest, CreateRefusesAFolderInUseAndDuplicateCameras) {
   auto duplicate = SessionWriter::Create(dir.path() / "t", cameras, SessionWriterOptions());
   ASSERT_FALSE(duplicate);
   EXPECT_EQ(duplicate.status().code(), StatusCode::kInvalidArgument);
+}
+
+// Fuzz findings (fuzz/findings/session_json_fuzz, session_index_fuzz): sizes and paths from the
+// manifest and the index are checked before they are used.
+void EditManifestSegment(const std::filesystem::path& folder, const std::string& key,
+                         const nlohmann::json& value) {
+  nlohmann::json manifest = nlohmann::json::parse(ReadFileToString(folder / kManifestFile));
+  manifest["cameras"][0]["segments"][0][key] = value;
+  std::ofstream(folder / kManifestFile) << manifest.dump();
+}
+
+TEST(SessionTest, AHugeSegmentNumberIsRejectedNotAllocated) {
+  for (const uint64_t number : {uint64_t{4294967295u}, uint64_t{300000000u}}) {
+    testing::TempDir dir("session_segment_number");
+    const auto folder = dir.path() / "s";
+    WriteSession(folder, 2, 3);
+    EditManifestSegment(folder, "number", number);
+    Expected<SessionReader> reader = SessionReader::Open(folder);
+    ASSERT_FALSE(reader);
+    EXPECT_NE(reader.status().message().find("segment number " + std::to_string(number)),
+              std::string::npos)
+        << reader.status().ToString();
+  }
+}
+
+TEST(SessionTest, ASegmentPathOutsideTheSessionIsRejected) {
+  for (const std::string file : {"/etc/hostname", "../s2/cam.seg", "segments/../../x"}) {
+    testing::TempDir dir("session_segment_path");
+    const auto folder = dir.path() / "s";
+    WriteSession(folder, 2, 3);
+    EditManifestSegment(folder, "file", file);
+    Expected<SessionReader> reader = SessionReader::Open(folder);
+    ASSERT_FALSE(reader) << file;
+    EXPECT_NE(reader.status().message().find("must be a relative path inside the session folder"),
+              std::string::npos)
+        << reader.status().ToString();
+  }
+}
+
+TEST(SessionTest, AnIndexClaimingMoreCamerasThanItHoldsIsRejected) {
+  const std::filesystem::path finding = std::filesystem::path(FOOTSCAN_SOURCE_DIR) /
+                                        "fuzz/findings/session_index_fuzz/oom-camera-count";
+  // The fuzz target fixes the trailing CRC-32C up before reading; so does the test.
+  std::string data = ReadFileToString(finding);
+  ASSERT_GT(data.size(), 4u);
+  const uint32_t crc = Crc32c(data.data(), data.size() - 4);
+  std::memcpy(data.data() + data.size() - 4, &crc, 4);
+  testing::TempDir dir("session_index_finding");
+  WriteFileAtomic(dir.path() / "index.bin", data);
+  Expected<SessionIndex> index = ReadSessionIndex(dir.path() / "index.bin");
+  ASSERT_FALSE(index);
+  EXPECT_NE(index.status().message().find("exceeds what the file holds"), std::string::npos)
+      << index.status().ToString();
 }
 
 TEST(SessionTest, ExportWritesImagesAndAColmapFolder) {
