@@ -71,6 +71,33 @@ step "session export (COLMAP folder)" "$footscan" session export "$out/session" 
 step "sim render (lab rig, rocking foot)" bash -c \
     "'$footscan' sim render -o '$out/render' --time 0.5 --json > '$out/render-summary.json'"
 
+# The simulated pipeline on a short rocking sequence: record through the sim cameras and the
+# recorder, reconstruct every frameset, fit the foot model, and evaluate both against the
+# simulator's ground truth. Reconstruction uses the true rig here: calibrating a simulated
+# session in the demo lands with the whole-pipeline issue. More frames: raise "frames".
+cat > "$out/foot-scene.json" <<'JSON'
+{
+  "format": "footscan-sim-scene",
+  "version": 1,
+  "kind": "foot",
+  "name": "demo-rocking",
+  "render": {"samples_per_axis": 2, "noise": true, "seed": 3},
+  "subject": {"side": "right", "seed": 2, "num_betas": 8},
+  "motion": {"type": "rocking", "seed": 2, "start_s": 0.25, "frames": 2}
+}
+JSON
+rm -rf "$out/foot-session" "$out/recon" "$out/fit"
+step "sim record (lab rig, 2 rocking framesets)" "$footscan" sim record "$out/foot-scene.json" \
+    -o "$out/foot-session" --quiet
+step "reconstruct (2 framesets)" "$footscan" reconstruct "$out/foot-session" \
+    --calib "$out/foot-session/truth/rig.json" -o "$out/recon" --quiet
+step "eval recon" bash -c "'$footscan' eval recon '$out/recon' --truth '$out/foot-session/truth' \
+    --json > '$out/eval-recon.json'"
+step "fit (SUPR-Foot model, 2 frames)" "$footscan" fit "$out/foot-session" --recon "$out/recon" \
+    -o "$out/fit" --quiet
+step "eval fit" bash -c "'$footscan' eval fit '$out/fit' --truth '$out/foot-session/truth' \
+    --json > '$out/eval-fit.json'"
+
 echo
 echo "Figures:"
 python3 - "$out" <<'PY'
@@ -101,7 +128,18 @@ print(f"  rendered foot: {get(render,'model_vertices_in_contact')} model vertice
       f"contact area {get(render,'contact_area_cm2', default=float('nan')):.1f} cm2, "
       f"deepest deformation {get(render,'max_deformation_mm', default=float('nan')):.1f} mm "
       f"(views: {out}/render/contact-sheet.png)")
+recon = get(load("eval-recon.json"), "overall", default={})
+print(f"  reconstruction vs truth: accuracy median {get(recon,'accuracy_median_mm',default=float('nan')):.2f} mm, "
+      f"p95 {get(recon,'accuracy_p95_mm',default=float('nan')):.2f} mm, completeness "
+      f"{100*get(recon,'completeness',default=float('nan')):.1f} % (sole "
+      f"{100*get(recon,'completeness_sole',default=float('nan')):.1f} %)")
+fit = load("eval-fit.json")
+print(f"  fit vs truth: vertex error mean {get(fit,'mean_error_mm',default=float('nan')):.2f} mm, "
+      f"p95 {get(fit,'p95_error_mm',default=float('nan')):.2f} mm, contact IoU "
+      f"{get(fit,'mean_contact_iou',default=float('nan')):.2f}, foot length within "
+      f"{get(fit,'max_abs_foot_length_error_mm',default=float('nan')):.2f} mm")
 PY
 echo
-echo "Outputs in $out/ (log: $log). Reconstruction and fitting of the simulated sessions land"
-echo "with the calibration, reconstruction and fitting issues; this demo grows with them."
+echo "Outputs in $out/ (log: $log): meshes per frameset in $out/recon/frames, fits in $out/fit."
+echo "Calibrating the simulated session, the deformation network and the report join the demo"
+echo "with the whole-pipeline issue."
