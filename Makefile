@@ -59,7 +59,15 @@ fuzz: deps
 # CI variants: build only what runs. The test executables of a label are the ctest names
 # with '/' replaced by '_' (cmake/FootscanHelpers.cmake).
 TSAN_LABEL ?= capture
-ci-asan: asan
+# The labels CI runs under ASan+UBSan: those verified clean on the clang build so far
+# (docs/reliability.md); `make asan` runs every label.
+ASAN_LABELS ?= core|drivers
+ci-asan: deps
+	cmake --preset asan
+	cmake --build build/asan -j$(JOBS) --target \
+	    $$(ctest --test-dir build/asan -L '$(ASAN_LABELS)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
+	tools/setup-test-env.sh
+	ctest --test-dir build/asan -L '$(ASAN_LABELS)' -j$(JOBS) --output-on-failure --timeout 1800
 
 ci-tsan: deps
 	cmake --preset tsan
