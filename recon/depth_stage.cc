@@ -163,7 +163,7 @@ DepthStageResult DepthStage::Run(const CameraImages& images, const CameraImages&
   for (const DepthMap& map : result.depth_maps) summary.samples += map.samples.size();
   summary.total_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  FOOTSCAN_LOG_DEBUG("recon", "depth stage: {}", summary.BriefReport());
+  FOOTSCAN_LOG_DEBUG("recon", "depth stage: {}", summary.FullReport());
   return result;
 }
 
