@@ -66,14 +66,16 @@ Eigen::Vector2d PodRectification::VirtualProject(int k, const Eigen::Vector3d& p
     const double nan = std::numeric_limits<double>::quiet_NaN();
     return Eigen::Vector2d(nan, nan);
   }
-  return Eigen::Vector2d(focal_px * p.x() / p.z() + cx, focal_px * p.y() / p.z() + cy);
+  return Eigen::Vector2d(focal_px * p.x() / p.z() + cx + views[k].cx_shift_px,
+                         focal_px * p.y() / p.z() + cy);
 }
 
 WorldRay PodRectification::VirtualRay(int k, double x, double y) const {
   WorldRay ray;
   ray.origin = views[k].center_in_world;
   ray.direction = (views[0].rect_from_world.transpose() *
-                   Eigen::Vector3d((x - cx) / focal_px, (y - cy) / focal_px, 1.0))
+                   Eigen::Vector3d((x - cx - views[k].cx_shift_px) / focal_px,
+                                   (y - cy) / focal_px, 1.0))
                       .normalized();
   return ray;
 }
@@ -130,7 +132,8 @@ std::optional<Eigen::Vector2d> RealPixel(const PodRectification& rect, int k,
                                          const RectificationOptions& options, double u, double v) {
   const Eigen::Vector3d direction =
       rect.views[0].rect_from_world.transpose() *
-      Eigen::Vector3d((u - rect.cx) / rect.focal_px, (v - rect.cy) / rect.focal_px, 1.0);
+      Eigen::Vector3d((u - rect.cx - rect.views[k].cx_shift_px) / rect.focal_px,
+                      (v - rect.cy) / rect.focal_px, 1.0);
   const Eigen::Vector3d& center = rect.views[k].center_in_world;
   if (refractive == nullptr) {
     const Eigen::Vector3d in_cam = camera.cam_from_world.rotation * direction;
@@ -295,8 +298,12 @@ PodRectification RectifyPod(const Rig& rig, camera_id_t ref_id, camera_id_t othe
   rect.focal_px = 0.25 * (ref.intrinsics.fx + ref.intrinsics.fy + other.intrinsics.fx +
                           other.intrinsics.fy);
   FitRectifiedImage(rect, ref, ref_model, rig.plate, options);
-  for (int k = 0; k < 2; ++k) FillMap(rect, k, *cameras[k], rig.plate, options);
+  // Shift the other view by the smallest disparity of the volume (x_other = x_ref - d moves
+  // left of the rectified image for wide baselines otherwise), then measure the range again.
   SetDisparityRange(rect, options);
+  rect.views[1].cx_shift_px = static_cast<double>(rect.min_disparity);
+  SetDisparityRange(rect, options);
+  for (int k = 0; k < 2; ++k) FillMap(rect, k, *cameras[k], rig.plate, options);
   return rect;
 }
 

@@ -68,6 +68,10 @@ struct RectifiedView {
   cv::Mat1f map_x, map_y;    // rectified pixel -> real pixel (-1 where nothing maps)
   Eigen::Matrix3d rect_from_world = Eigen::Matrix3d::Identity();  // rotation
   Eigen::Vector3d center_in_world = Eigen::Vector3d::Zero();      // (virtual) centre
+  // This view's principal point is (cx + cx_shift_px, cy): the other view is shifted by the
+  // smallest disparity of the scan volume so that its content lies in the rectified image
+  // even for widely separated cameras (disparities of hundreds of pixels). 0 for view 0.
+  double cx_shift_px = 0.0;
 };
 
 // A rectified pod: view 0 is the reference camera (first of the pod in rig order).
@@ -76,7 +80,7 @@ struct PodRectification {
   RectifiedView views[2];
   int width = 0, height = 0;   // rectified image size, px (covers both real images)
   double focal_px = 0.0;       // rectified focal length, px
-  double cx = 0.0, cy = 0.0;   // rectified principal point, px (same for both views)
+  double cx = 0.0, cy = 0.0;   // rectified principal point of view 0, px (see cx_shift_px)
   // The rectified x axis points from the reference to the other camera, so the reference is
   // the left image: x_other = x_ref - disparity, disparity = focal_px * baseline_m / depth.
   double baseline_m = 0.0;     // between the (virtual) centres, metres
