@@ -74,7 +74,7 @@ ci-tsan: deps
 	cmake --build build/tsan -j$(JOBS) --target \
 	    $$(ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
 	tools/setup-test-env.sh
-	TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	G_SLICE=always-malloc TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tools/ci/tsan-suppressions.txt" \
 	    ctest --test-dir build/tsan -L '$(TSAN_LABEL)' --output-on-failure --timeout 1800
 
 ci-fuzz: fuzz

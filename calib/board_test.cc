@@ -186,7 +186,7 @@ TEST(Board, ValidationNamesTheField) {
   expect_problem(b, "double_sided/thickness_m");
   b = Charuco(1, 7);
   expect_problem(b, "squares_x");
-  // Fuzz findings (fuzz/findings/board_fuzz): no upper bound let corner counts overflow int
+  // Fuzz findings (now in fuzz/corpus/board_fuzz): no upper bound let corner counts overflow int
   // and a 40000 x 40000 board reserve 38 GB.
   b = Charuco(100000, 7);
   expect_problem(b, "squares_x");

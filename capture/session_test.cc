@@ -206,8 +206,8 @@ TEST(SessionTest, CreateRefusesAFolderInUseAndDuplicateCameras) {
   EXPECT_EQ(duplicate.status().code(), StatusCode::kInvalidArgument);
 }
 
-// Fuzz findings (fuzz/findings/session_json_fuzz, session_index_fuzz): sizes and paths from the
-// manifest and the index are checked before they are used.
+// Fuzz findings (now in fuzz/corpus/session_json_fuzz and session_index_fuzz): sizes and
+// paths from the manifest and the index are checked before they are used.
 void EditManifestSegment(const std::filesystem::path& folder, const std::string& key,
                          const nlohmann::json& value) {
   nlohmann::json manifest = nlohmann::json::parse(ReadFileToString(folder / kManifestFile));
@@ -245,7 +245,7 @@ TEST(SessionTest, ASegmentPathOutsideTheSessionIsRejected) {
 
 TEST(SessionTest, AnIndexClaimingMoreCamerasThanItHoldsIsRejected) {
   const std::filesystem::path finding = std::filesystem::path(FOOTSCAN_SOURCE_DIR) /
-                                        "fuzz/findings/session_index_fuzz/oom-camera-count";
+                                        "fuzz/corpus/session_index_fuzz/oom-camera-count";
   // The fuzz target fixes the trailing CRC-32C up before reading; so does the test.
   std::string data = ReadFileToString(finding);
   ASSERT_GT(data.size(), 4u);

@@ -158,8 +158,10 @@ TEST(DepthStageTest, ConsistencyDropsInjectedOutliers) {
               outliers.size(), inliers_kept, inliers);
   EXPECT_EQ(summary.input_samples, summary.kept_samples + summary.dropped_disagreeing +
                                        summary.dropped_unjudged);
-  // Outliers that another pod sees are dropped; those seen by no other pod cannot be judged.
-  EXPECT_LT(outliers_left, outliers.size() * 6 / 10);
+  // Outliers that another pod sees are dropped; those seen by no other pod cannot be judged
+  // (about 60 % of above-0's samples since the rectified views keep the whole overlap: the
+  // edge of its view is seen by no other rendered pod).
+  EXPECT_LT(outliers_left, outliers.size() * 65 / 100);
   EXPECT_GT(inliers_kept, inliers * 9 / 10);
 }
 
