@@ -277,22 +277,22 @@ std::string SessionReconSummary::BriefReport() const {
 
 namespace {
 
-// Runs the frames in `todo` through the pipeline; returns their records in completion order.
+// Runs the frames in `pending` through the pipeline; returns their records in completion order.
 std::vector<ReconFrameRecord> RunFrames(const SessionReader& reader, const ReconPipeline& pipeline,
-                                   const std::vector<size_t>& todo,
+                                   const std::vector<size_t>& pending,
                                    const std::vector<bool>& calibrated, bool skip_uncalibrated,
                                    const std::filesystem::path& frames_dir, int frames_in_flight,
                                    ProgressReporter& progress) {
   std::vector<ReconFrameRecord> done;
   size_t next = 0;
   const auto read = [&](tbb::flow_control& control) -> std::shared_ptr<FrameWork> {
-    if (next == todo.size()) {
+    if (next == pending.size()) {
       control.stop();
       return nullptr;
     }
     auto work = std::make_shared<FrameWork>();
     work->start = std::chrono::steady_clock::now();
-    const size_t index = todo[next++];
+    const size_t index = pending[next++];
     work->record.index = index;
     work->record.frameset = reader.frameset_entry(index).id;
     work->record.time_s = reader.FramesetTime(index);
@@ -393,22 +393,22 @@ SessionReconSummary ReconstructSession(const std::filesystem::path& session_dir,
   const OutputLock lock(out_dir);
   RemoveStaleTemporaries(frames_dir);
 
-  std::vector<size_t> todo;
+  std::vector<size_t> pending;
   for (size_t index = summary.frames.first; index < summary.frames.end; ++index) {
     const frameset_id_t id = reader->frameset_entry(index).id;
     if (std::optional<ReconFrameRecord> record = FinishedRecord(frames_dir, id, options.recon)) {
       summary.records.push_back(std::move(*record));
       ++summary.num_skipped;
     } else {
-      todo.push_back(index);
+      pending.push_back(index);
     }
   }
 
-  if (!todo.empty()) {
+  if (!pending.empty()) {
     const ReconPipeline pipeline(rig, options.recon);
-    ProgressReporter progress("reconstruct", todo.size(), options.progress);
+    ProgressReporter progress("reconstruct", pending.size(), options.progress);
     std::vector<ReconFrameRecord> computed =
-        RunFrames(*reader, pipeline, todo, calibrated, options.skip_uncalibrated_cameras,
+        RunFrames(*reader, pipeline, pending, calibrated, options.skip_uncalibrated_cameras,
                   frames_dir, options.frames_in_flight, progress);
     progress.Finish();
     summary.num_computed = computed.size();

@@ -47,6 +47,15 @@ BoardFaceTextures MakeBoardFaceTextures(const BoardDefinition& board, int pixels
   return textures;
 }
 
+SceneMesh MakeFootSceneMesh(const Subject& subject, const FootFrame& foot) {
+  SceneMesh mesh;
+  mesh.name = "foot";
+  mesh.vertices = foot.deformation.fine_vertices;
+  mesh.faces = subject.subdivision->fine_faces;
+  mesh.albedo = 0.6;
+  return mesh;
+}
+
 SceneMesh MakeBoardSceneMesh(const BoardFaceTextures& textures, const Rigid3d& world_from_board) {
   const BoardDefinition& board = textures.board;
   const double thickness = board.double_sided ? board.Thickness() : kSingleSidedThicknessM;
@@ -122,12 +131,7 @@ Scene SimSceneRenderer::MakeScene(int frameset, std::optional<TruthFrameset>* tr
     motion.frame_rate_hz = scene_.rig.frame_rate_hz;
     const MotionFrame frame = EvaluateMotion(motion, TimeOf(frameset));
     const FootFrame foot = SimulateFootFrame(*subject_, frame);
-    SceneMesh mesh;
-    mesh.name = "foot";
-    mesh.vertices = foot.deformation.fine_vertices;
-    mesh.faces = subject_->subdivision->fine_faces;
-    mesh.albedo = 0.6;
-    scene.meshes.push_back(std::move(mesh));
+    scene.meshes.push_back(MakeFootSceneMesh(*subject_, foot));
     if (truth != nullptr) {
       *truth = MakeTruthFrameset(static_cast<frameset_id_t>(frameset), frame, foot,
                                  subject_->subdivision->fine_faces);

@@ -32,6 +32,7 @@
 #include "sim/recon_eval.h"
 #include "sim/render.h"
 #include "sim/rig_layouts.h"
+#include "sim/sim_record_scene.h"
 #include "sim/subjects.h"
 #include "tools/command_registry.h"
 
@@ -65,12 +66,7 @@ RenderedSequence RenderRocking() {
     const MotionFrame motion = EvaluateMotion(motion_options, kFrameTimes[f]);
     const FootFrame foot = SimulateFootFrame(subject, motion);
     Scene scene;
-    SceneMesh mesh;
-    mesh.name = "foot";
-    mesh.vertices = foot.deformation.fine_vertices;
-    mesh.faces = subject.subdivision->fine_faces;
-    mesh.albedo = 0.6;
-    scene.meshes.push_back(std::move(mesh));
+    scene.meshes.push_back(MakeFootSceneMesh(subject, foot));
     scene.projectors = layout.projectors;
     RenderOptions render_options;
     render_options.samples_per_axis = 1;

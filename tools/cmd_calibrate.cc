@@ -178,17 +178,8 @@ void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
 }
 
 void SetupEval(CLI::App& app, const GlobalOptions& global) {
-  // `footscan eval` may be shared with other modules' evaluations.
-  CLI::App* eval = nullptr;
-  try {
-    eval = app.get_subcommand("eval");
-  } catch (const CLI::OptionNotFound&) {
-    eval = nullptr;
-  }
-  if (eval == nullptr) {
-    eval = app.add_subcommand("eval", "Evaluate results against ground truth");
-    eval->require_subcommand(1);
-  }
+  // `footscan eval` is shared with the other modules' evaluations.
+  CLI::App* eval = GetOrAddCommandGroup(app, "eval", "Evaluate results against ground truth");
   auto rig_file = std::make_shared<std::string>();
   auto truth_file = std::make_shared<std::string>();
   CLI::App* calib = eval->add_subcommand("calib", "Errors of a calibrated rig against the truth");

@@ -14,17 +14,8 @@ namespace footscan {
 namespace {
 
 void SetupEvalFit(CLI::App& app, const GlobalOptions& global) {
-  // `footscan eval` is shared with other modules' evaluations.
-  CLI::App* eval = nullptr;
-  try {
-    eval = app.get_subcommand("eval");
-  } catch (const CLI::OptionNotFound&) {
-    eval = nullptr;
-  }
-  if (eval == nullptr) {
-    eval = app.add_subcommand("eval", "Evaluate results against ground truth");
-    eval->require_subcommand(1);
-  }
+  // `footscan eval` is shared with the other modules' evaluations.
+  CLI::App* eval = GetOrAddCommandGroup(app, "eval", "Evaluate results against ground truth");
   auto fit_dir = std::make_shared<std::string>();
   auto truth_dir = std::make_shared<std::string>();
   CLI::App* fit = eval->add_subcommand("fit", "Errors of a model fit against the truth");

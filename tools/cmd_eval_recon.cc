@@ -22,17 +22,8 @@ struct EvalReconArguments {
 };
 
 void SetupEvalRecon(CLI::App& app, const GlobalOptions& global) {
-  // `footscan eval` is shared with the other modules' evaluations (get or add).
-  CLI::App* eval = nullptr;
-  try {
-    eval = app.get_subcommand("eval");
-  } catch (const CLI::OptionNotFound&) {
-    eval = nullptr;
-  }
-  if (eval == nullptr) {
-    eval = app.add_subcommand("eval", "Evaluate results against ground truth");
-    eval->require_subcommand(1);
-  }
+  // `footscan eval` is shared with the other modules' evaluations.
+  CLI::App* eval = GetOrAddCommandGroup(app, "eval", "Evaluate results against ground truth");
   auto args = std::make_shared<EvalReconArguments>();
   CLI::App* recon = eval->add_subcommand(
       "recon", "Accuracy and completeness of reconstructed meshes against the simulator truth");

@@ -42,6 +42,7 @@
 #include "sim/render.h"
 #include "sim/render_contact_sheet.h"
 #include "sim/rig_layouts.h"
+#include "sim/sim_record_scene.h"
 #include "sim/sim_record.h"
 #include "sim/sim_scene_file.h"
 #include "sim/sim_serve.h"
@@ -79,12 +80,7 @@ void RenderOneFrameset(const RenderArguments& args, const GlobalOptions& global)
   const FootFrame foot = SimulateFootFrame(subject, motion);
 
   Scene scene;
-  SceneMesh mesh;
-  mesh.name = "foot";
-  mesh.vertices = foot.deformation.fine_vertices;
-  mesh.faces = subject.subdivision->fine_faces;
-  mesh.albedo = 0.6;
-  scene.meshes.push_back(std::move(mesh));
+  scene.meshes.push_back(MakeFootSceneMesh(subject, foot));
   scene.projectors = layout.projectors;
 
   RenderOptions render_options;

@@ -32,6 +32,17 @@ bool RegisterCommand(const std::string& name, CommandSetup setup) {
   return true;
 }
 
+CLI::App* GetOrAddCommandGroup(CLI::App& app, const std::string& name,
+                               const std::string& description) {
+  try {
+    return app.get_subcommand(name);
+  } catch (const CLI::OptionNotFound&) {
+  }
+  CLI::App* group = app.add_subcommand(name, description);
+  group->require_subcommand(1);
+  return group;
+}
+
 void SetupCommands(CLI::App& app, GlobalOptions& global) {
   app.set_version_flag("--version", fmt::format("footscan {} ({})", FOOTSCAN_VERSION,
                                                 FOOTSCAN_GIT_DESCRIBE));

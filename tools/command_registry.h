@@ -34,6 +34,11 @@ using CommandSetup = std::function<void(CLI::App& app, const GlobalOptions& glob
 // Adds a top-level subcommand; returns true so it can initialise a static constant.
 bool RegisterCommand(const std::string& name, CommandSetup setup);
 
+// The subcommand `name` of `app`, added (requiring one subcommand of its own) if no module has
+// added it yet: how modules share a group such as `footscan eval`.
+CLI::App* GetOrAddCommandGroup(CLI::App& app, const std::string& name,
+                               const std::string& description);
+
 // Builds the whole command tree (used by main and by tests).
 void SetupCommands(CLI::App& app, GlobalOptions& global);
 
