@@ -136,8 +136,22 @@ void CheckObjIndices(std::string_view contents, const std::string& file) {
     if (end == std::string_view::npos) end = contents.size();
     const std::vector<std::string_view> w = Words(contents.substr(offset, end - offset));
     if (!w.empty()) {
-      if (w[0] == "v") ++defined[0];
-      else if (w[0] == "vt") ++defined[1];
+      if (w[0] == "v") {
+        ++defined[0];
+        // "v x y z r g b": OpenMesh converts the colour to bytes by r * 255, which is undefined
+        // behaviour outside [0, 1] (found by fuzz/mesh_obj_fuzz).
+        for (size_t k = 4; k < w.size() && k < 7; ++k) {
+          double value = 0.0;
+          const auto [ptr, ec] = std::from_chars(w[k].data(), w[k].data() + w[k].size(), value);
+          if (ec != std::errc() || ptr != w[k].data() + w[k].size() || !(value >= 0.0) ||
+              value > 1.0) {
+            throw ParseError(file, fmt::format("line {} (byte offset {})", line_number, offset),
+                             fmt::format("vertex colour component '{}' must be a number in "
+                                         "[0, 1]",
+                                         std::string(w[k].substr(0, 40))));
+          }
+        }
+      } else if (w[0] == "vt") ++defined[1];
       else if (w[0] == "vn") ++defined[2];
       else if (w[0] == "f") {
         for (size_t k = 1; k < w.size(); ++k) {

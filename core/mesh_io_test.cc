@@ -114,6 +114,7 @@ TEST(MeshIo, MalformedFilesFoundByFuzzingAreParseErrors) {
       {"past.obj", tetra_vertices + "f 1 2 5\n", "face vertex index '5'"},
       {"normal.obj", tetra_vertices + "vn 0 0 1\nf 1//1 2//2 3//1\n", "face normal index '2'"},
       {"back.obj", tetra_vertices + "f -1 -2 -5\n", "face vertex index '-5'"},
+      {"colour.obj", "v 0 0 15 0 150 .0\n", "vertex colour component '150' must be a number"},
   };
   for (const Case& c : cases) {
     const auto path = dir / c.name;
