@@ -39,6 +39,13 @@ add_subdirectory(calib)
 add_subdirectory(recon)
 add_subdirectory(fitting)
 add_subdirectory(sim)
+# Above the simulator: batches of sessions (pipeline), reports and exports (report), the 4D
+# viewer (viewer). Each is added once its folder has a CMakeLists.txt.
+foreach(layer pipeline report viewer)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
+    add_subdirectory(${layer})
+  endif()
+endforeach()
 add_subdirectory(tools)
 add_subdirectory(tests)
 if(FOOTSCAN_FUZZ)  # libFuzzer targets (the `fuzz` preset, fuzz/CMakeLists.txt)
