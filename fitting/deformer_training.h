@@ -1,0 +1,91 @@
+// Training of the deformation network (deformer_network.h) in C++: hand-written backprop per
+// layer, mean squared error of the masked offsets in mm^2, Adam (Kingma & Ba 2015, Algorithm 1,
+// bias-corrected), shuffled minibatches from a seeded std::mt19937_64, a validation split that
+// holds out whole groups (sequences), early stopping with patience and the best weights
+// restored. Each minibatch is cut into fixed chunks of columns whose gradients are computed in
+// parallel and summed in chunk order, so a run is bit-reproducible for a seed (and independent
+// of the thread count). The dataset file format is in docs/deformer-network.md.
+//
+//   DeformerDataset data = ReadDeformerDataset("train.npz");
+//   DeformerNetwork net(data.layout, DeformerArchitecture{}, /*seed=*/1);
+//   DeformerTrainSummary summary = TrainDeformer(data, DeformerTrainOptions{}, net);
+//   net.Save("deformer.npz");
+#pragma once
+
+#include <Eigen/Core>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/progress.h"
+#include "fitting/deformer_network.h"
+
+namespace footscan {
+
+struct DeformerDataset {
+  DeformerLayout layout;
+  Eigen::MatrixXf inputs;   // input_size x N (DeformerNetwork::PackInput columns)
+  Eigen::MatrixXf targets;  // output_size x N: rest-pose offsets, metres
+  std::vector<int> groups;  // N: a sequence id per sample (the held-out split is by group)
+  std::vector<std::string> group_names;  // one per distinct group id (e.g. "subject-3/rocking")
+
+  int num_samples() const { return static_cast<int>(inputs.cols()); }
+  // InvalidArgument naming the inconsistency (sizes, group ids outside group_names, NaN).
+  void Check() const;
+};
+
+// .npz, atomic (docs/deformer-network.md).
+void WriteDeformerDataset(const std::string& path, const DeformerDataset& dataset);
+// ParseError naming the file, the key and the expectation.
+DeformerDataset ReadDeformerDataset(const std::string& path);
+
+struct DeformerTrainOptions {
+  int max_epochs = 300;              // passes over the training split, >= 1
+  int batch_size = 64;               // samples per minibatch (Adam step), >= 1
+  int chunk_size = 16;               // columns per parallel gradient chunk, >= 1
+  double learning_rate = 1e-3;       // Adam step size alpha, > 0
+  double beta1 = 0.9;                // Adam first-moment decay, in [0, 1)
+  double beta2 = 0.999;              // Adam second-moment decay, in [0, 1)
+  double epsilon = 1e-8;             // Adam denominator guard, > 0
+  double learning_rate_decay = 1.0;  // alpha multiplied by this after every epoch, in (0, 1]
+  double validation_fraction = 0.2;  // share of samples held out as whole groups, in [0, 0.9]
+  int patience = 30;                 // epochs without a better validation loss before stopping
+  double min_improvement = 1e-4;     // relative decrease of the validation loss that counts
+  bool normalize_inputs = true;      // set the network's input normalisation from the data
+  uint64_t seed = 1;                 // shuffling and validation split
+  int threads = 0;                   // worker threads for the chunks (0 = NumThreads())
+  void Check() const;
+};
+
+struct DeformerTrainSummary {
+  int epochs_run = 0;
+  int best_epoch = -1;  // 0-based epoch whose weights were kept
+  std::vector<double> train_rms_m;       // per epoch, RMS of the masked offset error, metres
+  std::vector<double> validation_rms_m;  // per epoch (empty without a validation split)
+  double best_validation_rms_m = 0.0;    // at best_epoch (train RMS without validation)
+  bool stopped_early = false;
+  double seconds = 0.0;
+  int train_samples = 0;
+  int validation_samples = 0;
+  std::vector<std::string> validation_groups;  // names of the held-out groups
+
+  std::string BriefReport() const;
+  nlohmann::json ToJson() const;
+};
+
+// Trains `network` in place (its layout must equal the dataset's); seeded and reproducible for
+// a given thread count; reports epochs and losses through `progress` (may be null; its total
+// should be options.max_epochs).
+DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
+                                   const DeformerTrainOptions& options, DeformerNetwork& network,
+                                   ProgressReporter* progress = nullptr);
+
+// Root mean square of the masked offset error of `network` on the given samples (all when
+// `columns` is empty), metres. For evaluation and tests.
+double DeformerRms(const DeformerNetwork& network, const DeformerDataset& dataset,
+                   const std::vector<int>& columns = {});
+
+}  // namespace footscan
