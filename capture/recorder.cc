@@ -1,5 +1,7 @@
 #include "capture/recorder.h"
 
+#include "capture/frameset_admission.h"
+
 #include <sys/statvfs.h>
 #include <time.h>
 
@@ -62,7 +64,8 @@ struct Recorder::Stream {
   std::atomic<bool> acquiring{true};
   std::atomic<bool> alive{true};
   std::atomic<uint64_t> received{0};
-  std::atomic<uint64_t> queue_drops{0};
+  std::atomic<uint64_t> queue_drops{0};     // every frame the recorder dropped
+  std::atomic<uint64_t> frameset_drops{0};  // of them: frames of a frameset refused as a whole
   std::atomic<uint64_t> incomplete{0};
   std::thread acquire_thread;
   uint64_t last_frames = 0;  // for the live status rates
@@ -124,6 +127,9 @@ Status Recorder::Setup() {
                                stream->camera.role});
     streams_.push_back(std::move(stream));
   }
+  std::vector<size_t> buffers(streams_.size(), config_.queue_frames);
+  admission_ = std::make_unique<FramesetAdmission>(
+      buffers, std::max<uint64_t>(16, config_.queue_frames));
   if (config_.trigger_uri.rfind("software:", 0) == 0) {
     trigger_ = CreateSoftwareTriggerSource(devices);
   } else if (!config_.trigger_uri.empty()) {
@@ -166,12 +172,24 @@ void Recorder::AcquireLoop(Stream& s) {
         FOOTSCAN_LOG_ERROR("capture", "camera {} lost: {}; the other cameras go on",
                            s.camera.name, frame.status().ToString());
         s.alive.store(false);
+        admission_->OnCameraLost(s.slot);
         break;
       }
       if (code == StatusCode::kFailedPrecondition) break;  // stopped
       continue;
     }
     s.received.fetch_add(1);
+    // The disk is behind: drop rather than stall the camera, whole framesets where the frame
+    // has a pulse id (frameset_admission.h).
+    const pulse_id_t pulse = frame->metadata().pulse_id;
+    const bool admitted = pulse != kInvalidId<pulse_id_t>
+                              ? admission_->OnFrame(s.slot, pulse) == FramesetAdmission::Verdict::kTake
+                              : admission_->TakeUncoordinated(s.slot);
+    if (!admitted) {
+      s.queue_drops.fetch_add(1);
+      if (pulse != kInvalidId<pulse_id_t>) s.frameset_drops.fetch_add(1);
+      continue;
+    }
     std::optional<size_t> slot;
     {
       std::lock_guard<std::mutex> lock(s.mutex);
@@ -180,8 +198,8 @@ void Recorder::AcquireLoop(Stream& s) {
         s.free.pop_front();
       }
     }
-    if (!slot) {
-      s.queue_drops.fetch_add(1);  // the disk is behind: drop rather than stall the camera
+    if (!slot) {  // cannot happen while admission_ counts right; never stall the camera
+      s.queue_drops.fetch_add(1);
       continue;
     }
     const FrameMetadata& metadata = frame->metadata();
@@ -259,8 +277,11 @@ bool Recorder::WriteQueued(Stream& s) {
       if (status.code() == StatusCode::kResourceExhausted) disk_full_.store(true);
     }
   }
-  std::lock_guard<std::mutex> lock(s.mutex);
-  for (size_t slot : batch) s.free.push_back(slot);
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    for (size_t slot : batch) s.free.push_back(slot);
+  }
+  for (size_t i = 0; i < batch.size(); ++i) admission_->OnBufferFreed(s.slot);
   return true;
 }
 
@@ -366,11 +387,13 @@ Expected<RecorderSummary> Recorder::Run() {
   summary.stop_reason = reason;
   summary.duration_s = elapsed;
   summary.cpu_s = cpu_s;
+  summary.refused_framesets = admission_->framesets_refused();
   for (auto& s : streams_) {
     RecorderCameraSummary c;
     c.name = s->camera.name;
     c.uri = s->camera.uri;
     c.queue_drops = s->queue_drops.load();
+    c.frameset_drops = s->frameset_drops.load();
     c.camera_drops = s->device->Statistics().frames_dropped;
     c.incomplete = s->incomplete.load();
     {
@@ -412,9 +435,10 @@ std::string RecorderSummary::BriefReport() const {
   }
   std::string report = fmt::format(
       "session {}: stopped by {} after {:.1f} s; {} frames from {} cameras ({:.1f} MB), {} drops; "
-      "{} framesets, {} complete; CPU {:.2f} ms per frame\n",
+      "{} framesets, {} complete, {} dropped whole (disk behind); CPU {:.2f} ms per frame\n",
       folder, stop_reason, duration_s, frames, cameras.size(),
       static_cast<double>(bytes_written) / 1e6, drops, framesets, complete_framesets,
+      refused_framesets,
       frames > 0 ? cpu_s * 1e3 / static_cast<double>(frames) : 0.0);
   for (const auto& c : cameras) {
     report += fmt::format("  {:<12} {:>7} frames  queue drops {}  camera drops {}  incomplete {}{}\n",
@@ -428,12 +452,14 @@ nlohmann::json RecorderSummary::ToJson() const {
   nlohmann::json cams = nlohmann::json::array();
   for (const auto& c : cameras) {
     cams.push_back({{"name", c.name}, {"uri", c.uri}, {"frames", c.frames},
-                    {"queue_drops", c.queue_drops}, {"camera_drops", c.camera_drops},
+                    {"queue_drops", c.queue_drops}, {"frameset_drops", c.frameset_drops},
+                    {"camera_drops", c.camera_drops},
                     {"incomplete", c.incomplete}, {"error", c.error}});
   }
   return {{"folder", folder}, {"stop_reason", stop_reason}, {"duration_s", duration_s},
           {"bytes_written", bytes_written}, {"framesets", framesets},
-          {"complete_framesets", complete_framesets}, {"missing_pulses", missing_pulses},
+          {"complete_framesets", complete_framesets}, {"refused_framesets", refused_framesets},
+          {"missing_pulses", missing_pulses},
           {"cpu_s", cpu_s}, {"cameras", cams}};
 }
 

@@ -7,8 +7,9 @@
 // (its folder is on one disk) goes round the cameras and writes all the records a camera has
 // queued in one vectored O_DIRECT write, so the disk sees few large sequential writes and the
 // batches grow by themselves when it falls behind. Each camera's queue is bounded by
-// queue_frames buffers, all allocated and touched before recording starts; when it is full the
-// frame is dropped and counted (acquisition never waits for the disk). A camera that disappears is reported and the others go on; a full disk stops the
+// queue_frames buffers, all allocated and touched before recording starts; when the disk falls
+// behind, whole framesets are dropped (every camera's frame of a trigger pulse, decided once per
+// pulse: frameset_admission.h) and counted; acquisition never waits for the disk. A camera that disappears is reported and the others go on; a full disk stops the
 // recording cleanly. Stops on duration, frame count, RequestStop() or the stop flag (which the
 // CLI sets from SIGINT/SIGTERM), then finalizes the session: framesets are assembled by
 // trigger pulse id (or timestamp), drops counted per camera and per frameset.
@@ -52,7 +53,8 @@ struct RecorderCameraSummary {
   std::string name;
   std::string uri;
   uint64_t frames = 0;           // in the session
-  uint64_t queue_drops = 0;      // dropped by the recorder (no free buffer)
+  uint64_t queue_drops = 0;      // dropped by the recorder (no free buffer), all reasons
+  uint64_t frameset_drops = 0;   // of queue_drops: frames of framesets refused as a whole
   uint64_t camera_drops = 0;     // lost before delivery (CameraStatistics::frames_dropped)
   uint64_t incomplete = 0;       // recorded with status != complete
   std::string error;             // why it stopped early, if it did
@@ -67,6 +69,7 @@ struct RecorderSummary {
   uint64_t framesets = 0;
   uint64_t complete_framesets = 0;
   uint64_t missing_pulses = 0;
+  uint64_t refused_framesets = 0;  // pulses dropped by every camera (the disk was behind)
   double cpu_s = 0.0;             // process CPU time during the recording
   std::vector<RecorderCameraSummary> cameras;
 
@@ -106,6 +109,7 @@ class Recorder {
   CaptureConfig config_;
   std::vector<std::unique_ptr<Stream>> streams_;
   std::unique_ptr<TriggerSource> trigger_;
+  std::unique_ptr<class FramesetAdmission> admission_;
   std::unique_ptr<class SessionWriter> writer_;
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> disk_full_{false};
