@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
+#include <locale>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -126,56 +129,98 @@ void CheckPlyHeader(std::string_view contents, const std::string& file) {
   }
 }
 
+namespace {
+
+// One OBJ line as OpenMesh 9's _OBJReader_ reads it: trimmed of " \t\r\n", skipped when empty
+// or starting with '#' or another space character, then read with an istream (keyword and
+// numbers separated by any isspace() character). False for a skipped line.
+bool ReadObjLine(std::string_view raw, std::istringstream& stream, std::string& keyword) {
+  const size_t first = raw.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return false;
+  const size_t last = raw.find_last_not_of(" \t\r\n");
+  const std::string_view line = raw.substr(first, last - first + 1);
+  if (line[0] == '#' || std::isspace(static_cast<unsigned char>(line[0]))) return false;
+  stream.clear();
+  stream.str(std::string(line));
+  keyword.clear();
+  stream >> keyword;
+  return true;
+}
+
+// Reads three floats as OpenMesh does (operator>> in the classic locale); false if they are
+// not all there.
+bool ReadThreeFloats(std::istringstream& stream, float (&v)[3]) {
+  stream >> v[0] >> v[1] >> v[2];
+  return !stream.fail();
+}
+
+constexpr const char* kObjKinds[3] = {"vertex", "texture coordinate", "normal"};
+
+// The indices of one face line ("v", "v/t", "v//n" or "v/t/n" per corner): each a whole
+// non-zero integer referring to an element defined before it.
+template <typename Fail>
+void CheckObjFace(std::istringstream& stream, const int64_t (&defined)[3], const Fail& fail) {
+  std::string corner;
+  while (stream >> corner) {
+    std::string_view token = corner;
+    for (int part = 0; part < 3 && !token.empty(); ++part) {
+      const size_t slash = token.find('/');
+      const std::string_view number = token.substr(0, slash);
+      token = slash == std::string_view::npos ? std::string_view() : token.substr(slash + 1);
+      if (number.empty() && part > 0) continue;  // "v//n" has no texture index
+      int64_t index = 0;
+      const auto [ptr, ec] = std::from_chars(number.data(), number.data() + number.size(), index);
+      if (ec != std::errc() || ptr != number.data() + number.size() || index == 0 ||
+          index > defined[part] || index < -defined[part]) {
+        fail(fmt::format("face {} index '{}' must be a non-zero integer referring to one of the "
+                         "{} {}s defined before it (1..{}, or -1..-{} from the last)",
+                         kObjKinds[part], std::string(number), defined[part], kObjKinds[part],
+                         defined[part], defined[part]));
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void CheckObjIndices(std::string_view contents, const std::string& file) {
   int64_t defined[3] = {0, 0, 0};  // v, vt, vn seen so far
-  static constexpr const char* kKinds[3] = {"vertex", "texture coordinate", "normal"};
   size_t offset = 0, line_number = 0;
+  std::istringstream stream;
+  stream.imbue(std::locale::classic());
+  std::string key;
+  auto fail = [&](const std::string& what) {
+    throw ParseError(file, fmt::format("line {} (byte offset {})", line_number, offset), what);
+  };
   while (offset < contents.size()) {
     ++line_number;
     size_t end = contents.find('\n', offset);
     if (end == std::string_view::npos) end = contents.size();
-    const std::vector<std::string_view> w = Words(contents.substr(offset, end - offset));
-    if (!w.empty()) {
-      if (w[0] == "v") {
-        ++defined[0];
-        // "v x y z r g b": OpenMesh converts the colour to bytes by r * 255, which is undefined
-        // behaviour outside [0, 1] (found by fuzz/mesh_obj_fuzz).
-        for (size_t k = 4; k < w.size() && k < 7; ++k) {
-          double value = 0.0;
-          const auto [ptr, ec] = std::from_chars(w[k].data(), w[k].data() + w[k].size(), value);
-          if (ec != std::errc() || ptr != w[k].data() + w[k].size() || !(value >= 0.0) ||
-              value > 1.0) {
-            throw ParseError(file, fmt::format("line {} (byte offset {})", line_number, offset),
-                             fmt::format("vertex colour component '{}' must be a number in "
-                                         "[0, 1]",
-                                         std::string(w[k].substr(0, 40))));
+    if (ReadObjLine(contents.substr(offset, end - offset), stream, key)) {
+      float xyz[3];
+      if (key == "v" || key == "vn" || key == "vc") {
+        // OpenMesh skips a "v" line whose x y z do not read, yet counts it when it resolves
+        // face indices: every later vertex index then points one past its vertex, and
+        // set_normal wrote past the normal array (heap overflow, found by fuzz/mesh_obj_fuzz).
+        if (!ReadThreeFloats(stream, xyz)) {
+          fail(fmt::format("a '{}' line must start with three numbers", key));
+        }
+        // "v x y z r g b" and "vc r g b": OpenMesh converts a colour to bytes by r * 255,
+        // undefined behaviour outside [0, 1] (found by fuzz/mesh_obj_fuzz).
+        float rgb[3];
+        const bool colour = key == "vc" || (key == "v" && ReadThreeFloats(stream, rgb));
+        if (key == "vc") std::copy(xyz, xyz + 3, rgb);
+        for (int k = 0; colour && k < 3; ++k) {
+          if (!(rgb[k] >= 0.0f && rgb[k] <= 1.0f)) {
+            fail(fmt::format("vertex colour component '{}' must be a number in [0, 1]", rgb[k]));
           }
         }
-      } else if (w[0] == "vt") ++defined[1];
-      else if (w[0] == "vn") ++defined[2];
-      else if (w[0] == "f") {
-        for (size_t k = 1; k < w.size(); ++k) {
-          // "v", "v/t", "v//n" or "v/t/n"
-          std::string_view token = w[k];
-          for (int part = 0; part < 3 && !token.empty(); ++part) {
-            const size_t slash = token.find('/');
-            const std::string_view number = token.substr(0, slash);
-            token = slash == std::string_view::npos ? std::string_view() : token.substr(slash + 1);
-            if (number.empty() && part > 0) continue;  // "v//n" has no texture index
-            int64_t index = 0;
-            const auto [ptr, ec] =
-                std::from_chars(number.data(), number.data() + number.size(), index);
-            if (ec != std::errc() || ptr != number.data() + number.size() || index == 0 ||
-                index > defined[part] || index < -defined[part]) {
-              throw ParseError(
-                  file, fmt::format("line {} (byte offset {})", line_number, offset),
-                  fmt::format("face {} index '{}' must be a non-zero integer referring to one "
-                              "of the {} {}s defined before it (1..{}, or -1..-{} from the last)",
-                              kKinds[part], std::string(number), defined[part], kKinds[part],
-                              defined[part], defined[part]));
-            }
-          }
-        }
+        if (key == "v") ++defined[0];
+        if (key == "vn") ++defined[2];
+      } else if (key == "vt") {
+        ++defined[1];
+      } else if (key == "f") {
+        CheckObjFace(stream, defined, fail);
       }
     }
     offset = end + 1;

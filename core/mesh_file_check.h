@@ -18,9 +18,13 @@ inline constexpr size_t kMaxPlyHeaderBytes = 64 * 1024;
 // Throws ParseError naming the file, the line and byte offset, and what was expected.
 void CheckPlyHeader(std::string_view contents, const std::string& file);
 
-// Validates the face lines of an OBJ file: every vertex, texture and normal index is non-zero
-// and refers to an element defined before it (negative indices count back from the last).
-// OpenMesh 9 reads index 0 or one past the end out of bounds (found by fuzz/mesh_obj_fuzz).
+// Validates an OBJ file the way OpenMesh 9's reader will take it (lines split and numbers
+// read as it does): every "v", "vn" and "vc" line starts with three numbers (OpenMesh silently
+// skips a "v" line that does not, yet still counts it for face indices: the later indices then
+// point past the vertices and set_normal wrote out of bounds), vertex colours are in [0, 1],
+// and every face's vertex, texture and normal index is non-zero and refers to an element
+// defined before it (negative indices count back from the last). OpenMesh reads index 0 or
+// one past the end out of bounds. All found by fuzz/mesh_obj_fuzz (docs/reliability.md).
 void CheckObjIndices(std::string_view contents, const std::string& file);
 
 }  // namespace footscan

@@ -115,6 +115,15 @@ TEST(MeshIo, MalformedFilesFoundByFuzzingAreParseErrors) {
       {"normal.obj", tetra_vertices + "vn 0 0 1\nf 1//1 2//2 3//1\n", "face normal index '2'"},
       {"back.obj", tetra_vertices + "f -1 -2 -5\n", "face vertex index '-5'"},
       {"colour.obj", "v 0 0 15 0 150 .0\n", "vertex colour component '150' must be a number"},
+      {"vc.obj", tetra_vertices + "vc 0 2 0\n", "line 5 (byte offset 32): vertex colour component '2'"},
+      // OpenMesh skipped the unreadable vertex but counted it, so "4" meant a vertex past the
+      // end and set_normal wrote out of bounds (ASan heap overflow).
+      {"skipped.obj", "v 0 0 0\nvn 0 0 1\nv 1 0 0\nv 0 1 x\nv 0 0 1\nf 1//1 2//1 4//1\n",
+       "line 4 (byte offset 25): a 'v' line must start with three numbers"},
+      {"normal-line.obj", tetra_vertices + "vn 0 \"1 0\nf 1//1 2//1 3//1\n",
+       "line 5 (byte offset 32): a 'vn' line must start with three numbers"},
+      // OpenMesh splits on every isspace() character: "f\v1 2 5" is a face line for it.
+      {"vtab.obj", tetra_vertices + "f\v1 2 5\n", "line 5 (byte offset 32): face vertex index '5'"},
   };
   for (const Case& c : cases) {
     const auto path = dir / c.name;
@@ -128,6 +137,23 @@ TEST(MeshIo, MalformedFilesFoundByFuzzingAreParseErrors) {
       EXPECT_NE(message.find(c.expected), std::string::npos) << c.name << ": " << message;
     }
   }
+  // The input mesh_obj_fuzz found (kept in its corpus): line 6 is "v 0.0000000000 0.10us000015 ...".
+  const auto found = std::filesystem::path(FOOTSCAN_SOURCE_DIR) /
+                     "fuzz/corpus/mesh_obj_fuzz/asan-set-normal-heap-overflow";
+  std::filesystem::copy_file(found, dir / "found.obj");
+  try {
+    ReadMesh(dir / "found.obj");
+    ADD_FAILURE() << "found.obj: expected a ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 6 (byte offset 193): a 'v' line must start with "
+                                         "three numbers"),
+              std::string::npos)
+        << e.what();
+  }
+  // Colours in range, tabs between numbers and a fourth (w) coordinate are still read.
+  std::ofstream(dir / "colours.obj") << "v 0 0 0 0.5 0.25 1\nv\t1 0 0\nv 0 1 0 1.0\nvc 1 1 1\n"
+                                     << "f 1 2 3\n";
+  EXPECT_EQ(ReadMesh(dir / "colours.obj").n_faces(), 1u);
   // Relative (negative) OBJ indices are valid and still read.
   std::ofstream(dir / "relative.obj") << tetra_vertices << "f -4 -2 -3\nf 1 2 4\n";
   EXPECT_EQ(ReadMesh(dir / "relative.obj").n_faces(), 2u);
