@@ -63,8 +63,11 @@ Eigen::Matrix3d FootFitParams::WorldFromModelRotation3() const {
   return r * WorldFromModelRotation();
 }
 
-VertexMatrix FootWorldVertices(const SuprEvaluator& evaluator, const FootFitParams& params) {
-  const SuprOutput out = evaluator.Evaluate(params.ModelParams());
+VertexMatrix FootWorldVertices(const SuprEvaluator& evaluator, const FootFitParams& params,
+                               const VertexMatrix* rest_offsets) {
+  SuprParams model_params = params.ModelParams();
+  if (rest_offsets != nullptr) model_params.rest_offsets = *rest_offsets;
+  const SuprOutput out = evaluator.Evaluate(model_params);
   const Eigen::Matrix3d r = params.WorldFromModelRotation3();
   VertexMatrix world = (out.vertices * r.transpose()).rowwise() + params.translation.transpose();
   return world;
@@ -72,7 +75,7 @@ VertexMatrix FootWorldVertices(const SuprEvaluator& evaluator, const FootFitPara
 
 void FootWorldVerticesJacobian(const SuprModel& model, const FootFitParams& params,
                                const bool active[4], VertexMatrix* vertices,
-                               Eigen::MatrixXd* jacobian) {
+                               Eigen::MatrixXd* jacobian, const VertexMatrix* rest_offsets) {
   const int nj = model.num_joints(), nv = model.num_vertices();
   const int nb = static_cast<int>(params.betas.size());
   const double* blocks[4] = {params.rotation.data(), params.translation.data(), params.pose.data(),
@@ -102,7 +105,7 @@ void FootWorldVerticesJacobian(const SuprModel& model, const FootFitParams& para
     const std::vector<Jet> pose = FullPose(jets[2].data(), nj);
     const SuprOutputT<Jet> out =
         SuprForward<Jet>(model, std::span<const Jet>(pose), std::span<const Jet>(jets[3]),
-                         std::span<const Jet>());
+                         std::span<const Jet>(), rest_offsets);
     SuprPoints<Jet> world;
     ToWorld(out.vertices, jets[0].data(), jets[1].data(), &world);
     for (int v = 0; v < nv; ++v) {
@@ -117,13 +120,19 @@ void FootWorldVerticesJacobian(const SuprModel& model, const FootFitParams& para
 FootSurfaceCost::FootSurfaceCost(const SuprModel& model,
                                  std::shared_ptr<const SuprEvaluator> evaluator,
                                  std::vector<SurfaceRow> rows, int num_betas,
-                                 double robust_scale_m)
+                                 double robust_scale_m, VertexMatrix rest_offsets)
     : model_(model),
       evaluator_(std::move(evaluator)),
       rows_(std::move(rows)),
       num_betas_(num_betas),
-      robust_scale_m_(robust_scale_m) {
+      robust_scale_m_(robust_scale_m),
+      rest_offsets_(std::move(rest_offsets)) {
   if (rows_.empty()) throw InvalidArgument("FootSurfaceCost: no residual rows");
+  if (rest_offsets_.rows() != 0 && rest_offsets_.rows() != model_.num_vertices()) {
+    throw InvalidArgument("FootSurfaceCost: " + std::to_string(rest_offsets_.rows()) +
+                          " rest offsets for a " + std::to_string(model_.num_vertices()) +
+                          "-vertex model");
+  }
   if (!(robust_scale_m_ > 0.0)) throw InvalidArgument("FootSurfaceCost: robust scale must be > 0");
   const int nv = model_.num_vertices();
   std::vector<Eigen::Triplet<double>> triplets;
@@ -185,10 +194,11 @@ bool FootSurfaceCost::Evaluate(double const* const* parameters, double* residual
   }
   VertexMatrix world;
   Eigen::MatrixXd vertex_jacobian;
+  const VertexMatrix* offsets = rest_offsets_.rows() > 0 ? &rest_offsets_ : nullptr;
   if (any_active) {
-    FootWorldVerticesJacobian(model_, params, active, &world, &vertex_jacobian);
+    FootWorldVerticesJacobian(model_, params, active, &world, &vertex_jacobian, offsets);
   } else {
-    world = FootWorldVertices(*evaluator_, params);
+    world = FootWorldVertices(*evaluator_, params, offsets);
   }
   const Eigen::Map<const Eigen::VectorXd> x(world.data(), world.size());
   const Eigen::VectorXd e = matrix_ * x - offsets_;

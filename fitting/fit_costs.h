@@ -42,14 +42,17 @@ struct FootFitParams {
   Eigen::Matrix3d WorldFromModelRotation3() const;  // R(omega) W
 };
 
-// World vertices (V x 3) of the parameters, double precision.
-VertexMatrix FootWorldVertices(const SuprEvaluator& evaluator, const FootFitParams& params);
+// World vertices (V x 3) of the parameters, double precision. `rest_offsets`: null or V x 3
+// rest-pose offsets added before skinning (the deformation network's, held constant).
+VertexMatrix FootWorldVertices(const SuprEvaluator& evaluator, const FootFitParams& params,
+                               const VertexMatrix* rest_offsets = nullptr);
 
 // World vertices and their Jacobian (3V x P, rows 3v + axis) with respect to the active blocks
 // (rotation, translation, pose, betas in that order; inactive blocks are left out).
 void FootWorldVerticesJacobian(const SuprModel& model, const FootFitParams& params,
                                const bool active[4], VertexMatrix* vertices,
-                               Eigen::MatrixXd* jacobian);
+                               Eigen::MatrixXd* jacobian,
+                               const VertexMatrix* rest_offsets = nullptr);
 
 // One residual row of FootSurfaceCost: e = sum_k coeff_k . x_{vertex_k} - offset.
 struct SurfaceRow {
@@ -64,8 +67,10 @@ struct SurfaceRow {
 class FootSurfaceCost : public ceres::CostFunction {
  public:
   // `robust_scale_m`: c of the Cauchy loss (metres, > 0). The model must outlive the cost.
+  // `rest_offsets`: empty or V x 3 constant rest-pose offsets (the deformer stage's).
   FootSurfaceCost(const SuprModel& model, std::shared_ptr<const SuprEvaluator> evaluator,
-                  std::vector<SurfaceRow> rows, int num_betas, double robust_scale_m);
+                  std::vector<SurfaceRow> rows, int num_betas, double robust_scale_m,
+                  VertexMatrix rest_offsets = VertexMatrix());
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -81,6 +86,7 @@ class FootSurfaceCost : public ceres::CostFunction {
   Eigen::VectorXd offsets_;
   int num_betas_;
   double robust_scale_m_;
+  VertexMatrix rest_offsets_;
 };
 
 // Joint limits of the non-root joints as a soft wall: r = w (max(0, theta - high) +

@@ -141,5 +141,54 @@ TEST(FitCosts, BadRowsAreRejected) {
                InvalidArgument);
 }
 
+
+// The deformer stage's constant rest-pose offsets: the cost's Jacobians still match central
+// differences, and the offsets move the world vertices by the skinning rotation of each vertex
+// (residuals change by the rows' coefficients times those displacements).
+TEST(FitCosts, SurfaceCostWithRestOffsetsMatchesNumericDifferentiation) {
+  const SuprModel model = SmallModel();
+  const int nb = 3;
+  FootFitParams p = RandomParams(model, nb, 11);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  VertexMatrix offsets(model.num_vertices(), 3);
+  for (int i = 0; i < offsets.size(); ++i) offsets.data()[i] = noise(rng);
+  const SuprEvaluator evaluator(model);
+  const VertexMatrix plain = FootWorldVertices(evaluator, p);
+  const VertexMatrix moved = FootWorldVertices(evaluator, p, &offsets);
+  // |x(offsets) - x| = |T_v delta_v| with T_v's 3x3 a blend of rotations: close to |delta_v|.
+  for (int v = 0; v < model.num_vertices(); ++v) {
+    const double shift = (moved.row(v) - plain.row(v)).norm();
+    EXPECT_NEAR(shift, offsets.row(v).norm(), 0.5 * offsets.row(v).norm() + 1e-12) << v;
+  }
+  std::vector<SurfaceRow> rows;
+  for (int v = 0; v < model.num_vertices(); ++v) {
+    SurfaceRow row;
+    row.vertices = {v};
+    row.coefficients = {Eigen::Vector3d(0.3, -0.2, 0.9).normalized()};
+    row.offset = row.coefficients[0].dot(plain.row(v).transpose()) + noise(rng);
+    row.weight = 4.0;
+    rows.push_back(row);
+  }
+  const FootSurfaceCost with(model, std::make_shared<SuprEvaluator>(model), rows, nb, 0.004,
+                             offsets);
+  std::vector<const double*> parameters = {p.rotation.data(), p.translation.data(), p.pose.data(),
+                                           p.betas.data()};
+  ExpectJacobianMatchesCentralDifferences(with, parameters, 1e-7, 1e-5);
+  // The Jet path (with Jacobians) and the evaluator path (without) see the same offsets.
+  std::vector<double> r_plain(rows.size()), r_jet(rows.size());
+  ASSERT_TRUE(with.Evaluate(parameters.data(), r_plain.data(), nullptr));
+  std::vector<std::vector<double>> jac(4);
+  std::vector<double*> jac_ptrs;
+  for (int b = 0; b < 4; ++b) {
+    jac[b].resize(rows.size() * static_cast<size_t>(with.parameter_block_sizes()[b]));
+    jac_ptrs.push_back(jac[b].data());
+  }
+  ASSERT_TRUE(with.Evaluate(parameters.data(), r_jet.data(), jac_ptrs.data()));
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_NEAR(r_plain[i], r_jet[i], 1e-12);
+  EXPECT_THROW(FootSurfaceCost(model, std::make_shared<SuprEvaluator>(model), rows, nb, 0.004,
+                               VertexMatrix::Zero(5, 3)),
+               InvalidArgument);
+}
 }  // namespace
 }  // namespace footscan

@@ -1,5 +1,6 @@
 #include "fitting/fit_frame.h"
 
+#include <span>
 #include <string>
 
 #include "core/error.h"
@@ -26,6 +27,8 @@ void FitOptions::Check() const {
   check.GreaterEqual("joint_limit_weight", joint_limit_weight, 0.0);
   check.GreaterEqual("temporal_weight", temporal_weight, 0.0);
   check.Greater("convergence_m", convergence_m, 0.0);
+  check.GreaterEqual("deformer_iterations", deformer_iterations, 1);
+  check.GreaterEqual("deformer_outer_iterations", deformer_outer_iterations, 1);
   contact.Check();
 }
 
@@ -65,11 +68,13 @@ void CheckFootModel(const SuprModel& model) {
   }
 }
 
-FootFitter::FootFitter(std::shared_ptr<const SuprModel> model, const FitOptions& options)
-    : model_(std::move(model)), options_(options) {
+FootFitter::FootFitter(std::shared_ptr<const SuprModel> model, const FitOptions& options,
+                       DeformerStage deformer)
+    : model_(std::move(model)), options_(options), deformer_(std::move(deformer)) {
   if (!model_) throw InvalidArgument("FootFitter: no model");
   options_.Check();
   CheckFootModel(*model_);
+  if (deformer_.network) deformer_.network->CheckMatches(*model_, "the deformation network");
   if (options_.num_betas < 0) options_.num_betas = model_->num_shape_coeffs();
   if (options_.num_betas > model_->num_shape_coeffs()) {
     throw InvalidArgument("FitOptions::num_betas = " + std::to_string(options_.num_betas) +
@@ -81,10 +86,46 @@ FootFitter::FootFitter(std::shared_ptr<const SuprModel> model, const FitOptions&
   DefaultJointLimits(*model_, &limit_low_, &limit_high_);
 }
 
+VertexMatrix PredictRestOffsets(const DeformerStage& deformer, const FootFitParams& params,
+                                const std::vector<uint8_t>& contact) {
+  if (!deformer.network) throw InvalidArgument("PredictRestOffsets: no deformation network");
+  Eigen::VectorXd pose = params.ModelParams().pose;
+  if (deformer.mirrored) {  // into the right foot's pose: (theta_x, -theta_y, -theta_z)
+    for (Eigen::Index j = 0; 3 * j < pose.size(); ++j) pose.segment<2>(3 * j + 1) *= -1.0;
+  }
+  VertexMatrix offsets = deformer.network->PredictOffsets(
+      std::span<const double>(pose.data(), static_cast<size_t>(pose.size())),
+      std::span<const double>(params.betas.data(), static_cast<size_t>(params.betas.size())),
+      std::span<const uint8_t>(contact));
+  if (deformer.mirrored) offsets.col(0) *= -1.0;
+  return offsets;
+}
+
 FrameFit FootFitter::Fit(const PreparedScan& scan, const FootFitParams& start,
                          const FootFitParams* previous) const {
   std::vector<FrameFit> fits = FitFrames({&scan}, {start}, previous, options_.fit_shape);
-  return std::move(fits[0]);
+  if (!deformer_.network) return std::move(fits[0]);
+  return FitDeformer(scan, fits[0], previous);
+}
+
+FrameFit FootFitter::FitDeformer(const PreparedScan& scan, const FrameFit& linear,
+                                 const FootFitParams* previous) const {
+  if (!deformer_.network) throw InvalidArgument("FootFitter::FitDeformer: no deformer");
+  // Offsets from the current pose and contact, then a refit of pose and placement with the
+  // shape fixed (the network was trained on the linear fits' shapes).
+  FrameFit current = linear;
+  double seconds = linear.seconds;
+  for (int k = 0; k < options_.deformer_iterations; ++k) {
+    const VertexMatrix offsets = PredictRestOffsets(deformer_, current.params, current.contact);
+    std::vector<FrameFit> fits = FitFrames({&scan}, {current.params}, previous, false, &offsets,
+                                           options_.deformer_outer_iterations);
+    seconds += fits[0].seconds;
+    current = std::move(fits[0]);
+    current.rest_offsets = offsets;
+  }
+  current.seconds = seconds;
+  current.linear = std::make_shared<const FrameFit>(linear);
+  return current;
 }
 
 std::vector<FrameFit> FootFitter::FitShared(const std::vector<const PreparedScan*>& scans,

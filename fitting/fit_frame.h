@@ -16,6 +16,12 @@
 //
 // InitializeFootFit places the mean foot on the glass from the scan alone: the heel-to-toe
 // axis is the principal axis of the scan's low points, the heel the end with the leg above it.
+//
+// The deformer stage (optional, paper 3.3 Eq. 6): after the linear fit converges, the
+// deformation network predicts rest-pose offsets from the fit's pose, first betas and contact
+// vector; they are added to v_posed before skinning and the pose is refitted with the shape
+// fixed. The offsets are constants within a Ceres solve and recomputed (pose and contact of
+// the current fit) before each of the `deformer_iterations` refits.
 #pragma once
 
 #include <memory>
@@ -28,6 +34,7 @@
 #include "core/mesh.h"
 #include "fitting/closest_point.h"
 #include "fitting/contact_labels.h"
+#include "fitting/deformer_network.h"
 #include "fitting/fit_costs.h"
 #include "fitting/foot_model_builder.h"
 #include "fitting/subdivision.h"
@@ -54,6 +61,8 @@ struct FitOptions {
   double convergence_m = 2e-5;       // stop when no vertex moved more than this, metres, > 0
   bool fit_shape = true;             // false: the betas stay as given (tracking)
   ContactLabelOptions contact;       // scan contact labels and their transfer to the model
+  int deformer_iterations = 2;       // deformer stage: refits with recomputed offsets, >= 1
+  int deformer_outer_iterations = 4;  // correspondence updates per refit, >= 1
 
   void Check() const;  // throws InvalidArgument naming the field
 };
@@ -81,7 +90,24 @@ struct FrameFit {
   ScanContact scan_contact;        // the scan's labels
   FitResiduals residuals;
   double seconds = 0;
+  // Deformer stage only: the network's rest-pose offsets of the final refit (V x 3, metres,
+  // the fitter's model frame; empty for a linear fit) and the linear-only fit it started from.
+  VertexMatrix rest_offsets;
+  std::shared_ptr<const FrameFit> linear;
 };
+
+// The deformation network of the deformer stage. The network belongs to the right-foot model;
+// `mirrored`: the fitter's model is its mirror (a left foot), so poses are mirrored into the
+// network ((theta_x, -theta_y, -theta_z) per joint) and offsets back (x -> -x).
+struct DeformerStage {
+  std::shared_ptr<const DeformerNetwork> network;  // null: linear fit only
+  bool mirrored = false;
+};
+
+// The network's rest-pose offsets (V x 3, metres, the model frame of `params`) for a fit's
+// parameters and contact vector.
+VertexMatrix PredictRestOffsets(const DeformerStage& deformer, const FootFitParams& params,
+                                const std::vector<uint8_t>& contact);
 
 // A scan prepared once per frame: normals, KD-tree, contact labels, the data subsample.
 struct PreparedScan {
@@ -101,11 +127,15 @@ PreparedScan PrepareScan(const VertexMatrix& vertices, const FaceMatrix& faces,
 class FootFitter {
  public:
   // Throws InvalidArgument when the model is not a foot model (13 joints: root, ankle, ball and
-  // five toes of two joints; when names are present one of them names the ankle).
-  FootFitter(std::shared_ptr<const SuprModel> model, const FitOptions& options = {});
+  // five toes of two joints; when names are present one of them names the ankle), or when the
+  // deformer's network does not match the model (vertex or joint count).
+  FootFitter(std::shared_ptr<const SuprModel> model, const FitOptions& options = {},
+             DeformerStage deformer = {});
 
   const SuprModel& model() const { return *model_; }
   const FitOptions& options() const { return options_; }
+  const DeformerStage& deformer() const { return deformer_; }
+  const SuprEvaluator& evaluator() const { return *evaluator_; }
   const SubdivisionMap& surface() const { return surface_; }
 
   // The automatic first-frame placement (mean shape, rest pose). Throws InvalidArgument for an
@@ -115,9 +145,13 @@ class FootFitter {
   FootFitParams Initialize(const PreparedScan& scan,
                            const Eigen::VectorXd* betas = nullptr) const;
   // Fits from `start`; `previous`: the previous frame's fit for temporal smoothness. Throws
-  // NumericalError when the result does not explain the scan (not a foot).
+  // NumericalError when the result does not explain the scan (not a foot). With a deformer the
+  // linear fit is followed by the deformer stage (the result's `linear` holds the former).
   FrameFit Fit(const PreparedScan& scan, const FootFitParams& start,
                const FootFitParams* previous = nullptr) const;
+  // The deformer stage alone, from a linear fit of the scan (requires a deformer).
+  FrameFit FitDeformer(const PreparedScan& scan, const FrameFit& linear,
+                       const FootFitParams* previous = nullptr) const;
   // Several scans with one shared shape (the sequence's shape estimate); the returned fits
   // share params.betas.
   std::vector<FrameFit> FitShared(const std::vector<const PreparedScan*>& scans,
@@ -127,13 +161,16 @@ class FootFitter {
   struct Problem;
   std::vector<FrameFit> FitFrames(const std::vector<const PreparedScan*>& scans,
                                   std::vector<FootFitParams> starts,
-                                  const FootFitParams* previous, bool fit_shape) const;
+                                  const FootFitParams* previous, bool fit_shape,
+                                  const VertexMatrix* rest_offsets = nullptr,
+                                  int max_outer_iterations = 0) const;
   void UpdateModel(Problem& problem) const;
   void UpdateCorrespondences(Problem& problem) const;
   FitResiduals MeasureResiduals(const Problem& problem) const;
   std::shared_ptr<const SuprModel> model_;
   std::shared_ptr<const SuprEvaluator> evaluator_;
   FitOptions options_;
+  DeformerStage deformer_;
   SubdivisionMap surface_;
   Eigen::VectorXd limit_low_, limit_high_;
 };

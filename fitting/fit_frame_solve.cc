@@ -21,6 +21,7 @@ struct FootFitter::Problem {
   std::vector<uint8_t> surface_contact;  // sampled surface vertices (model_sample order)
   std::vector<SurfaceRow> rows;
   std::vector<int> model_sample;         // surface vertices of the model -> scan rows
+  const VertexMatrix* rest_offsets = nullptr;  // the deformer stage's (constant), or null
 };
 
 namespace {
@@ -53,7 +54,7 @@ SurfaceRow MakeRow(const RowMap& coefficients, double offset, double weight,
 }  // namespace
 
 void FootFitter::UpdateModel(Problem& problem) const {
-  problem.model_vertices = FootWorldVertices(*evaluator_, problem.params);
+  problem.model_vertices = FootWorldVertices(*evaluator_, problem.params, problem.rest_offsets);
   problem.surface_vertices = surface_.Apply(problem.model_vertices);
   problem.surface_normals = VertexNormals(problem.surface_vertices, surface_.fine_faces);
   problem.contact = TransferContact(problem.model_vertices, problem.scan->vertices,
@@ -153,7 +154,9 @@ FitResiduals FootFitter::MeasureResiduals(const Problem& problem) const {
 
 std::vector<FrameFit> FootFitter::FitFrames(const std::vector<const PreparedScan*>& scans,
                                             std::vector<FootFitParams> starts,
-                                            const FootFitParams* previous, bool fit_shape) const {
+                                            const FootFitParams* previous, bool fit_shape,
+                                            const VertexMatrix* rest_offsets,
+                                            int max_outer_iterations) const {
   const auto t0 = std::chrono::steady_clock::now();
   if (scans.empty() || scans.size() != starts.size()) {
     throw InvalidArgument("FootFitter: " + std::to_string(scans.size()) + " scans and " +
@@ -174,11 +177,14 @@ std::vector<FrameFit> FootFitter::FitFrames(const std::vector<const PreparedScan
     problems[f].params = starts[f];
     problems[f].params.betas = betas;
     problems[f].model_sample = model_sample;
+    problems[f].rest_offsets = rest_offsets;
     UpdateModel(problems[f]);
   }
   int outer = 0, solver_iterations = 0;
   double final_cost = 0;
-  for (; outer < options_.max_outer_iterations; ++outer) {
+  const int max_outer =
+      max_outer_iterations > 0 ? max_outer_iterations : options_.max_outer_iterations;
+  for (; outer < max_outer; ++outer) {
     ceres::Problem::Options problem_options;
     problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem ceres_problem(problem_options);
@@ -195,7 +201,8 @@ std::vector<FrameFit> FootFitter::FitFrames(const std::vector<const PreparedScan
       std::vector<double*> blocks = {p.rotation.data(), p.translation.data(), p.pose.data()};
       if (nb > 0) blocks.push_back(betas.data());
       ceres_problem.AddResidualBlock(
-          new FootSurfaceCost(*model_, evaluator_, problem.rows, nb, options_.robust_scale_m),
+          new FootSurfaceCost(*model_, evaluator_, problem.rows, nb, options_.robust_scale_m,
+                              rest_offsets != nullptr ? *rest_offsets : VertexMatrix()),
           nullptr, blocks);
       const int np = static_cast<int>(p.pose.size());
       if (options_.pose_prior_weight > 0) {

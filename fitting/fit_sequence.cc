@@ -49,7 +49,7 @@ double Since(Clock::time_point t0) {
 struct SideModel {
   std::string side;
   std::shared_ptr<const SuprModel> model;
-  std::unique_ptr<FootFitter> first, tracking;
+  std::unique_ptr<FootFitter> first, tracking, starter;  // starter: chunk starts, shape fixed
 };
 
 SideModel MakeSide(std::string side, std::shared_ptr<const SuprModel> model,
@@ -57,8 +57,12 @@ SideModel MakeSide(std::string side, std::shared_ptr<const SuprModel> model,
   SideModel out;
   out.side = std::move(side);
   out.model = model;
+  const DeformerStage deformer{options.deformer, out.side == "left"};
   out.first = std::make_unique<FootFitter>(model, options.first_frame);
-  out.tracking = std::make_unique<FootFitter>(model, options.tracking);
+  out.tracking = std::make_unique<FootFitter>(model, options.tracking, deformer);
+  FitOptions start_options = options.first_frame;
+  start_options.fit_shape = false;
+  out.starter = std::make_unique<FootFitter>(model, start_options, deformer);
   return out;
 }
 
@@ -75,9 +79,13 @@ void WriteFrame(const std::filesystem::path& fit_dir, const FrameFitRecord& reco
     std::filesystem::path mesh = json;
     WriteMesh(mesh.replace_extension(".ply"),
               MeshFromArrays(fit->model_vertices, side->model->faces));
-    const std::string stem = json.stem().string();
-    WriteMesh(json.parent_path() / (stem + "-surface.ply"),
-              MeshFromArrays(fit->surface_vertices, side->first->surface().fine_faces));
+    const FaceMatrix& faces = side->first->surface().fine_faces;
+    WriteMesh(FrameSurfacePath(fit_dir, record.frameset),
+              MeshFromArrays(fit->surface_vertices, faces));
+    if (fit->linear) {
+      WriteMesh(FrameSurfacePath(fit_dir, record.frameset, true),
+                MeshFromArrays(fit->linear->surface_vertices, faces));
+    }
   }
   WriteJsonFileAtomic(json, record.ToJson());
 }
@@ -94,6 +102,12 @@ FrameFitRecord MakeRecord(frameset_id_t id, const SideModel& side, const FrameFi
   record.residuals = fit.residuals;
   record.seconds = fit.seconds;
   record.tracked = tracked;
+  if (fit.linear) {
+    record.linear = LinearFitRecord{fit.linear->params, fit.linear->contact, fit.linear->residuals};
+    const Eigen::VectorXd norms = fit.rest_offsets.rowwise().norm();
+    record.mean_rest_offset_m = norms.size() > 0 ? norms.mean() : 0.0;
+    record.max_rest_offset_m = norms.size() > 0 ? norms.maxCoeff() : 0.0;
+  }
   try {
     FootMeasurementOptions measure;
     measure.side = ParseFootSide(side.side);
@@ -246,9 +260,7 @@ SequenceFitSummary FitSequence(const SequenceInput& input,
           const PreparedScan scan = LoadScan(input, i, options.tracking);
           fit = side->tracking->Fit(scan, *previous, &*previous);
         } else {
-          FitOptions start_options = options.first_frame;
-          start_options.fit_shape = false;
-          const FootFitter starter(side->model, start_options);
+          const FootFitter& starter = *side->starter;
           const PreparedScan scan = LoadScan(input, i, options.first_frame);
           fit = starter.Fit(scan, starter.Initialize(scan, &betas));
         }
@@ -270,7 +282,8 @@ SequenceFitSummary FitSequence(const SequenceInput& input,
 
   // 4. Summary (last, so a complete fit.json means a complete fit).
   nlohmann::json frames = nlohmann::json::array();
-  double sum_rms = 0, sum_contact = 0, sum_seconds = 0;
+  double sum_rms = 0, sum_contact = 0, sum_seconds = 0, sum_linear_rms = 0, sum_offset = 0;
+  int num_deformer = 0;
   for (size_t i = 0; i < n; ++i) {
     const FrameFitRecord& record = *records[i];
     frames.push_back({{"frameset", record.frameset},
@@ -288,6 +301,16 @@ SequenceFitSummary FitSequence(const SequenceInput& input,
     for (uint8_t c : record.contact) contact += c;
     sum_contact += contact;
     sum_seconds += record.seconds;
+    if (record.linear) {
+      ++num_deformer;
+      sum_linear_rms += record.linear->residuals.scan_to_model_rms_m;
+      sum_offset += record.mean_rest_offset_m;
+    }
+  }
+  summary.deformer = num_deformer > 0;
+  if (num_deformer > 0) {
+    summary.mean_linear_scan_rms_m = sum_linear_rms / num_deformer;
+    summary.mean_rest_offset_m = sum_offset / num_deformer;
   }
   if (summary.num_fitted > 0) {
     summary.mean_scan_rms_m = sum_rms / summary.num_fitted;

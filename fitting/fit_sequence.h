@@ -8,6 +8,9 @@
 //      chunk's first frame from the automatic initialisation;
 //   4. output: per frame a JSON record (parameters, contact vector, residuals, measurements)
 //      and two PLY meshes (model mesh and fitted surface), a summary fit.json written last;
+//      with a deformation network (`deformer`) the tracked frames get the deformer stage
+//      (fit_frame.h) and their records keep the linear-only fit too (its parameters, contact,
+//      residuals and surface NNNNNN-linear-surface.ply); the shape comes from linear fits;
 //      frames with a record already are not fitted again (resume). A frame that fails (not a
 //      foot, empty) gets a record with its error and the others are still fitted.
 // The output format is in docs/formats.md, "Fit output".
@@ -31,7 +34,9 @@ namespace footscan {
 
 inline constexpr std::string_view kFitFormat = "footscan-fit";
 inline constexpr std::string_view kFitFrameFormat = "footscan-fit-frame";
-inline constexpr int kFitFormatVersion = 1;
+// Version 2 added the deformer stage's keys ("linear", "deformer"); version 1 files still read.
+inline constexpr int kFitFormatVersion = 2;
+inline constexpr int kFitFormatMinVersion = 1;
 
 struct SequenceFitOptions {
   FitOptions first_frame;        // the side, shape and chunk-start fits
@@ -42,6 +47,9 @@ struct SequenceFitOptions {
   int min_chunk_frames = 10;     // chunks are at least this long, >= 1
   bool resume = true;            // skip frames whose record exists (with status "ok")
   bool progress = true;          // a progress bar (quiet in tests anyway)
+  // The deformation network of the right-foot model (null: linear fits only); applied to the
+  // tracked and chunk-start frames, mirrored for a left foot.
+  std::shared_ptr<const DeformerNetwork> deformer;
 
   SequenceFitOptions();
   void Check() const;  // throws InvalidArgument naming the field
@@ -51,6 +59,13 @@ struct SequenceFitOptions {
 struct SequenceInput {
   std::vector<frameset_id_t> framesets;
   std::function<TriMesh(size_t index)> load;
+};
+
+// The linear-only fit of a frame fitted with the deformer stage.
+struct LinearFitRecord {
+  FootFitParams params;
+  std::vector<uint8_t> contact;
+  FitResiduals residuals;
 };
 
 // A frame's record as written (and read back for resuming and evaluation).
@@ -67,6 +82,10 @@ struct FrameFitRecord {
   std::string measurement_error;  // when the measurements failed
   double seconds = 0;
   bool tracked = false;           // started from the previous frame
+  // Deformer stage: the linear-only fit, and the network's offsets (|rest offset| over the
+  // model vertices, metres).
+  std::optional<LinearFitRecord> linear;
+  double mean_rest_offset_m = 0, max_rest_offset_m = 0;
 
   nlohmann::json ToJson() const;
   static FrameFitRecord FromJson(const nlohmann::json& json, const std::string& file);
@@ -80,6 +99,9 @@ struct SequenceFitSummary {
   double mean_contact_vertices = 0;
   double shape_seconds = 0, tracking_seconds = 0;
   double mean_frame_seconds = 0;
+  bool deformer = false;              // the deformer stage was applied
+  double mean_linear_scan_rms_m = 0;  // deformer frames: the linear fits' scan RMS
+  double mean_rest_offset_m = 0;      // deformer frames: mean |offset| over vertices and frames
   std::vector<std::string> errors;  // "frameset N: message" of the failed frames
 
   std::string BriefReport() const;
@@ -94,8 +116,11 @@ SequenceFitSummary FitSequence(const SequenceInput& input,
                                const std::filesystem::path& fit_dir,
                                const nlohmann::json& info = nlohmann::json::object());
 
-// Frame record file names: FIT/frames/NNNNNN.json, NNNNNN.ply (model), NNNNNN-surface.ply.
+// Frame record file names: FIT/frames/NNNNNN.json, NNNNNN.ply (model), NNNNNN-surface.ply,
+// NNNNNN-linear-surface.ply (deformer fits).
 std::filesystem::path FrameRecordPath(const std::filesystem::path& fit_dir, frameset_id_t id);
+std::filesystem::path FrameSurfacePath(const std::filesystem::path& fit_dir, frameset_id_t id,
+                                       bool linear = false);
 FrameFitRecord ReadFrameRecord(const std::filesystem::path& file);
 
 // The per-frame scans of a reconstruction output folder: OUT/frames/NNNNNN.ply, or a folder

@@ -28,6 +28,54 @@ std::filesystem::path FrameRecordPath(const std::filesystem::path& fit_dir, fram
   return fit_dir / "frames" / fmt::format("{:06d}.json", id);
 }
 
+std::filesystem::path FrameSurfacePath(const std::filesystem::path& fit_dir, frameset_id_t id,
+                                       bool linear) {
+  return fit_dir / "frames" / fmt::format("{:06d}{}.ply", id, linear ? "-linear-surface" : "-surface");
+}
+
+namespace {
+
+nlohmann::json ParamsJson(const FootFitParams& params) {
+  return {{"rotation", Vector(params.rotation)},
+          {"translation", Vector(params.translation)},
+          {"pose", Vector(params.ModelParams().pose)},
+          {"betas", Vector(params.betas)}};
+}
+
+FootFitParams ReadParams(const JsonReader& params) {
+  FootFitParams out;
+  out.rotation = ToVector(params.Numbers("rotation", 3));
+  out.translation = ToVector(params.Numbers("translation", 3));
+  const std::vector<double> pose = params.Numbers("pose");
+  if (pose.size() < 6 || pose.size() % 3 != 0) params.Fail("pose", "expected 3 J values");
+  out.pose = ToVector(pose).tail(static_cast<Eigen::Index>(pose.size() - 3));
+  out.betas = ToVector(params.Numbers("betas"));
+  return out;
+}
+
+std::vector<uint8_t> ReadContact(const JsonReader& root) {
+  std::vector<uint8_t> contact;
+  for (const JsonReader& c : root.Array("contact")) contact.push_back(c.As<int>() != 0);
+  return contact;
+}
+
+FitResiduals ReadResiduals(const JsonReader& residuals) {
+  FitResiduals out;
+  out.scan_to_model_rms_m = residuals.Get<double>("scan_to_model_rms_m");
+  out.scan_to_model_mean_m = residuals.Get<double>("scan_to_model_mean_m");
+  out.model_to_scan_rms_m = residuals.Get<double>("model_to_scan_rms_m");
+  out.inlier_fraction = residuals.Get<double>("inlier_fraction");
+  out.below_glass_max_m = residuals.Get<double>("below_glass_max_m");
+  out.num_scan_points = residuals.Get<int>("num_scan_points");
+  out.num_model_points = residuals.Get<int>("num_model_points");
+  out.final_cost = residuals.Get<double>("final_cost");
+  out.outer_iterations = residuals.Get<int>("outer_iterations");
+  out.solver_iterations = residuals.Get<int>("solver_iterations");
+  return out;
+}
+
+}  // namespace
+
 nlohmann::json FrameFitRecord::ToJson() const {
   nlohmann::json json = {{"format", kFitFrameFormat}, {"version", kFitFormatVersion},
                          {"frameset", frameset},      {"status", ok ? "ok" : "failed"},
@@ -40,11 +88,7 @@ nlohmann::json FrameFitRecord::ToJson() const {
   const Eigen::Quaterniond q(r);
   json["world_from_model"] = {{"rotation_wxyz", {q.w(), q.x(), q.y(), q.z()}},
                               {"translation", Vector(params.translation)}};
-  const SuprParams model = params.ModelParams();
-  json["params"] = {{"rotation", Vector(params.rotation)},
-                    {"translation", Vector(params.translation)},
-                    {"pose", Vector(model.pose)},
-                    {"betas", Vector(params.betas)}};
+  json["params"] = ParamsJson(params);
   json["contact"] = contact;
   json["scan_contact_vertices"] = scan_contact_vertices;
   json["residuals"] = residuals.ToJson();
@@ -58,6 +102,14 @@ nlohmann::json FrameFitRecord::ToJson() const {
   json["surface_mesh"] = fmt::format("{:06d}-surface.ply", frameset);
   json["seconds"] = seconds;
   json["tracked"] = tracked;
+  if (linear) {
+    json["linear"] = {{"params", ParamsJson(linear->params)},
+                      {"contact", linear->contact},
+                      {"residuals", linear->residuals.ToJson()},
+                      {"surface_mesh", fmt::format("{:06d}-linear-surface.ply", frameset)}};
+    json["deformer"] = {{"mean_rest_offset_m", mean_rest_offset_m},
+                        {"max_rest_offset_m", max_rest_offset_m}};
+  }
   return json;
 }
 
@@ -66,8 +118,10 @@ FrameFitRecord FrameFitRecord::FromJson(const nlohmann::json& json, const std::s
   if (root.Get<std::string>("format") != kFitFrameFormat) {
     root.Fail("format", "expected \"" + std::string(kFitFrameFormat) + "\"");
   }
-  if (root.Get<int>("version") != kFitFormatVersion) {
-    root.Fail("version", "expected " + std::to_string(kFitFormatVersion));
+  const int version = root.Get<int>("version");
+  if (version < kFitFormatMinVersion || version > kFitFormatVersion) {
+    root.Fail("version", "expected " + std::to_string(kFitFormatMinVersion) + " to " +
+                             std::to_string(kFitFormatVersion));
   }
   FrameFitRecord record;
   record.frameset = root.Get<frameset_id_t>("frameset");
@@ -79,26 +133,18 @@ FrameFitRecord FrameFitRecord::FromJson(const nlohmann::json& json, const std::s
     record.error = root.Get<std::string>("error");
     return record;
   }
-  const JsonReader params = root.Object("params");
-  record.params.rotation = ToVector(params.Numbers("rotation", 3));
-  record.params.translation = ToVector(params.Numbers("translation", 3));
-  const std::vector<double> pose = params.Numbers("pose");
-  if (pose.size() < 6 || pose.size() % 3 != 0) params.Fail("pose", "expected 3 J values");
-  record.params.pose = ToVector(pose).tail(static_cast<Eigen::Index>(pose.size() - 3));
-  record.params.betas = ToVector(params.Numbers("betas"));
-  for (const JsonReader& c : root.Array("contact")) record.contact.push_back(c.As<int>() != 0);
+  record.params = ReadParams(root.Object("params"));
+  record.contact = ReadContact(root);
   record.scan_contact_vertices = root.Get<int>("scan_contact_vertices");
-  const JsonReader residuals = root.Object("residuals");
-  record.residuals.scan_to_model_rms_m = residuals.Get<double>("scan_to_model_rms_m");
-  record.residuals.scan_to_model_mean_m = residuals.Get<double>("scan_to_model_mean_m");
-  record.residuals.model_to_scan_rms_m = residuals.Get<double>("model_to_scan_rms_m");
-  record.residuals.inlier_fraction = residuals.Get<double>("inlier_fraction");
-  record.residuals.below_glass_max_m = residuals.Get<double>("below_glass_max_m");
-  record.residuals.num_scan_points = residuals.Get<int>("num_scan_points");
-  record.residuals.num_model_points = residuals.Get<int>("num_model_points");
-  record.residuals.final_cost = residuals.Get<double>("final_cost");
-  record.residuals.outer_iterations = residuals.Get<int>("outer_iterations");
-  record.residuals.solver_iterations = residuals.Get<int>("solver_iterations");
+  record.residuals = ReadResiduals(root.Object("residuals"));
+  if (root.Has("linear")) {
+    const JsonReader linear = root.Object("linear");
+    record.linear = LinearFitRecord{ReadParams(linear.Object("params")), ReadContact(linear),
+                                    ReadResiduals(linear.Object("residuals"))};
+    const JsonReader deformer = root.Object("deformer");
+    record.mean_rest_offset_m = deformer.Get<double>("mean_rest_offset_m");
+    record.max_rest_offset_m = deformer.Get<double>("max_rest_offset_m");
+  }
   if (root.Has("measurements") && !json["measurements"].is_null()) {
     const JsonReader m = root.Object("measurements");
     FootMeasurements out;
@@ -131,6 +177,10 @@ std::string SequenceFitSummary::BriefReport() const {
       num_fitted, num_frames, num_failed, num_resumed, side, mean_scan_rms_m * 1e3,
       max_scan_rms_m * 1e3, mean_contact_vertices, shape_seconds, tracking_seconds,
       mean_frame_seconds * 1e3);
+  if (deformer) {
+    out += fmt::format("deformer stage: linear scan RMS {:.2f} mm -> {:.2f} mm, mean offset {:.2f} mm\n",
+                       mean_linear_scan_rms_m * 1e3, mean_scan_rms_m * 1e3, mean_rest_offset_m * 1e3);
+  }
   for (const std::string& e : errors) out += "  " + e + "\n";
   return out;
 }
@@ -148,6 +198,9 @@ nlohmann::json SequenceFitSummary::ToJson() const {
           {"shape_seconds", shape_seconds},
           {"tracking_seconds", tracking_seconds},
           {"mean_frame_seconds", mean_frame_seconds},
+          {"deformer", deformer},
+          {"mean_linear_scan_rms_m", mean_linear_scan_rms_m},
+          {"mean_rest_offset_m", mean_rest_offset_m},
           {"errors", errors}};
 }
 

@@ -48,7 +48,8 @@ SuprOutput SuprForward(const SuprModel& model, const SuprParams& params) {
   return SuprForward<double>(
       model, std::span<const double>(params.pose.data(), params.pose.size()),
       std::span<const double>(params.betas.data(), params.betas.size()),
-      std::span<const double>(params.trans.data(), 3));
+      std::span<const double>(params.trans.data(), 3),
+      params.rest_offsets.rows() > 0 ? &params.rest_offsets : nullptr);
 }
 
 SuprEvaluator::SuprEvaluator(const SuprModel& model, const SuprEvaluatorOptions& options)
@@ -110,6 +111,10 @@ void SuprEvaluator::CheckParams(const SuprParams& params) const {
   if (params.betas.size() > num_shape_coeffs()) {
     throw InvalidArgument(fmt::format("SuprEvaluator: {} shape coefficients, the model has {}",
                                       params.betas.size(), num_shape_coeffs()));
+  }
+  if (params.rest_offsets.rows() != 0 && params.rest_offsets.rows() != num_vertices_) {
+    throw InvalidArgument(fmt::format("SuprEvaluator: {} rest offsets for a {}-vertex model",
+                                      params.rest_offsets.rows(), num_vertices_));
   }
 }
 
@@ -182,6 +187,7 @@ void SuprEvaluator::Evaluate(const SuprParams& params, SuprWorkspace& ws,
   }
   // Steps 5 and 7 in one pass over the vertices: sparse pose correctives, then sparse
   // skinning, translation after skinning.
+  const bool has_offsets = params.rest_offsets.rows() == nv;
   const double* shaped = ws.v_shaped.data();
   const double* features = ws.features.data();
   double* posed = output.v_posed.data();
@@ -194,6 +200,7 @@ void SuprEvaluator::Evaluate(const SuprParams& params, SuprWorkspace& ws,
           pose_block_val_.data() + 12 * k);
       x.noalias() += block * f;
     }
+    if (has_offsets) x += params.rest_offsets.row(v).transpose();
     posed[3 * v] = x.x();
     posed[3 * v + 1] = x.y();
     posed[3 * v + 2] = x.z();

@@ -3,7 +3,8 @@
 //   v_shaped = T + S beta;  J = J_regressor [vec(v_shaped); 1];
 //   per joint q_j = (cos(a/2), sin(a/2) n), a = |theta_j + 1e-8 (1,1,1)|, n = theta_j / a;
 //   features f_j = (sin(a/2) n, cos(a/2) - 1) (scalar last, minus identity, root included);
-//   v_posed = v_shaped + P f;  G_i = G_parent(i) [R_i | J_i - J_parent(i)];
+//   v_posed = v_shaped + P f (+ optional rest-pose offsets D, the deformation network's
+//   m ⊙ B_F of paper Eq. 6);  G_i = G_parent(i) [R_i | J_i - J_parent(i)];
 //   v = sum_i w_vi [R_i^g | t_i^g - R_i^g J_i] v_posed + trans;  joints = t_i^g + trans.
 // Everything stays in the model's own frame (SMPL-X: y up, z forward); WorldFromModelRotation
 // (supr_model.h) maps it to the world's z-up frame.
@@ -50,6 +51,9 @@ struct SuprParams {
   Eigen::VectorXd pose;   // 3J axis-angle vectors (radians), joint-major, root first
   Eigen::VectorXd betas;  // nb <= B leading shape coefficients (the rest are zero)
   Eigen::Vector3d trans = Eigen::Vector3d::Zero();  // metres, added after skinning
+  // Empty, or V x 3 offsets (metres, model rest-pose frame) added to v_posed before skinning
+  // (the deformation network's output, paper Eq. 6).
+  VertexMatrix rest_offsets;
 
   // Rest pose, mean shape (num_betas zeros), no translation.
   static SuprParams Zero(const SuprModel& model, int num_betas = 0);
@@ -86,10 +90,12 @@ void SuprJointRotation(const T* theta, T* rotation, T* features) {
 }
 
 // The templated forward pass: pose has 3J entries, betas nb <= B, trans 3 (or empty for
-// none). Throws InvalidArgument for wrong sizes.
+// none), rest_offsets null or V x 3 (constants added to v_posed). Throws InvalidArgument for
+// wrong sizes.
 template <typename T>
 SuprOutputT<T> SuprForward(const SuprModel& model, std::span<const T> pose,
-                           std::span<const T> betas, std::span<const T> trans);
+                           std::span<const T> betas, std::span<const T> trans,
+                           const VertexMatrix* rest_offsets = nullptr);
 
 // Convenience for double parameters.
 SuprOutput SuprForward(const SuprModel& model, const SuprParams& params);
@@ -172,8 +178,13 @@ class SuprEvaluator {
 
 template <typename T>
 SuprOutputT<T> SuprForward(const SuprModel& model, std::span<const T> pose,
-                           std::span<const T> betas, std::span<const T> trans) {
+                           std::span<const T> betas, std::span<const T> trans,
+                           const VertexMatrix* rest_offsets) {
   const int nv = model.num_vertices(), nj = model.num_joints();
+  if (rest_offsets != nullptr && rest_offsets->rows() != nv) {
+    throw InvalidArgument("SuprForward: " + std::to_string(rest_offsets->rows()) +
+                          " rest offsets for a " + std::to_string(nv) + "-vertex model");
+  }
   if (static_cast<int>(pose.size()) != 3 * nj) {
     throw InvalidArgument("SuprForward: pose has " + std::to_string(pose.size()) +
                           " values, the model needs 3 x " + std::to_string(nj) + " joints");
@@ -218,6 +229,7 @@ SuprOutputT<T> SuprForward(const SuprModel& model, std::span<const T> pose,
       const double p = model.posedirs(r, c);
       if (p != 0.0) value += p * features[c];
     }
+    if (rest_offsets != nullptr) value += (*rest_offsets)(r / 3, r % 3);
     out.v_posed(r / 3, r % 3) += value;
   }
   // Step 6: kinematic chain, G_i = G_parent [R_i | J_i - J_parent].

@@ -227,6 +227,34 @@ TEST(SuprForwardTest, BatchEqualsSingleFrames) {
   }
 }
 
+// Rest-pose offsets (the deformation network's, paper Eq. 6) are added to v_posed before
+// skinning: both paths agree, v_posed moves by exactly the offsets, and a vertex skinned by one
+// joint moves by that joint's rotation of its offset.
+TEST(SuprForwardTest, RestOffsetsAreAddedBeforeSkinning) {
+  const SuprModel model = SmallModel(4);
+  SuprParams params = RandomParams(model, 3, 31);
+  const SuprOutput plain = SuprForward(model, params);
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 0.005);
+  params.rest_offsets.resize(model.num_vertices(), 3);
+  for (int i = 0; i < params.rest_offsets.size(); ++i) params.rest_offsets.data()[i] = noise(rng);
+  const SuprOutput slow = SuprForward(model, params);
+  const SuprOutput fast = SuprEvaluator(model).Evaluate(params);
+  EXPECT_LT((fast.vertices - slow.vertices).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((slow.v_posed - plain.v_posed - params.rest_offsets).cwiseAbs().maxCoeff(), 1e-15);
+  for (int v = 0; v < model.num_vertices(); ++v) {
+    Eigen::Matrix3d blended = Eigen::Matrix3d::Zero();
+    for (int j = 0; j < model.num_joints(); ++j) {
+      blended += model.weights(v, j) * slow.joint_transforms[j].leftCols<3>();
+    }
+    const Eigen::Vector3d expected = blended * params.rest_offsets.row(v).transpose();
+    EXPECT_LT((slow.vertices.row(v) - plain.vertices.row(v) - expected.transpose()).norm(), 1e-12);
+  }
+  params.rest_offsets = VertexMatrix::Zero(3, 3);
+  EXPECT_THROW(SuprForward(model, params), InvalidArgument);
+  EXPECT_THROW(SuprEvaluator(model).Evaluate(params), InvalidArgument);
+}
+
 TEST(SuprForwardTest, WrongSizesAreRejected) {
   const SuprModel model = SmallModel();
   SuprParams params = SuprParams::Zero(model);
