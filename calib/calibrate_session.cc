@@ -5,9 +5,11 @@
 
 #include "capture/session_layout.h"
 #include "capture/session_reader.h"
+#include "calib/detection_cache.h"
 #include "calib/rig_io.h"
 #include "core/error.h"
 #include "core/image.h"
+#include "core/parallel.h"
 #include "core/progress.h"
 
 namespace footscan {
@@ -56,11 +58,65 @@ cv::Mat GrayOf(const Image& image) {
   return gray;
 }
 
+// Reads frameset i and detects the board in each camera's frame (in parallel).
+std::vector<CachedCameraDetection> DetectFrameset(const SessionReader& session, size_t i,
+                                                  size_t num_cameras, const BoardDefinition& board,
+                                                  const DetectOptions& options,
+                                                  const std::filesystem::path& folder) {
+  Expected<Frameset> set = session.ReadFrameset(i);
+  if (!set) ThrowStatus(set.status(), folder);
+  std::vector<CachedCameraDetection> cameras(num_cameras);
+  ParallelFor(0, num_cameras, [&](size_t c) {
+    if (c >= set->frames.size() || !set->frames[c]) {
+      cameras[c].dropped = true;
+      return;
+    }
+    const cv::Mat gray = GrayOf(set->frames[c]->image);
+    cameras[c].width = gray.cols;
+    cameras[c].height = gray.rows;
+    cameras[c].detection = DetectBoard(gray, board, options);
+  });
+  return cameras;
+}
+
+// Adds the detections of frameset i to the result (sizes checked, rejections named).
+void AddFrameset(size_t i, std::vector<CachedCameraDetection> cameras,
+                 const std::filesystem::path& folder, SessionDetections& result) {
+  CalibrationData& data = result.data;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (cameras[c].dropped) {
+      ++result.num_dropped;
+      continue;
+    }
+    RigCamera& camera = data.cameras[c];
+    if (camera.width == 0) {
+      camera.width = cameras[c].width;
+      camera.height = cameras[c].height;
+    } else if (camera.width != cameras[c].width || camera.height != cameras[c].height) {
+      throw InvalidArgument(fmt::format("{}: frameset {} of camera {} is {}x{}, its others {}x{}",
+                                        folder.string(), i, camera.name, cameras[c].width,
+                                        cameras[c].height, camera.width, camera.height));
+    }
+    ++result.num_images;
+    ImageDetection& detection = cameras[c].detection;
+    for (const std::string& reason : detection.rejected) {
+      result.rejected[c].push_back(fmt::format("frameset {}: {}", i, reason));
+    }
+    if (detection.faces.empty() && detection.rejected.empty()) {
+      result.rejected[c].push_back(fmt::format("frameset {}: no board found", i));
+    }
+    for (BoardDetection& face : detection.faces) {
+      data.views.push_back({static_cast<int>(c), static_cast<int>(i), std::move(face)});
+    }
+  }
+}
+
 }  // namespace
 
 SessionDetections DetectInSession(const std::filesystem::path& folder, const BoardDefinition& board,
                                   const std::optional<std::filesystem::path>& rig_prior_file,
-                                  const DetectOptions& options, ProgressReporter* progress) {
+                                  const DetectOptions& options, ProgressReporter* progress,
+                                  const std::filesystem::path& cache_folder) {
   board.Check();
   options.Check();
   Expected<SessionReader> session = SessionReader::Open(folder);
@@ -80,36 +136,19 @@ SessionDetections DetectInSession(const std::filesystem::path& folder, const Boa
   }
   data.num_frames = static_cast<int>(session->num_framesets());
   result.rejected.resize(data.cameras.size());
+  std::optional<DetectionCache> cache;
+  if (!cache_folder.empty()) cache.emplace(cache_folder, board, options);
+  const size_t num_cameras = data.cameras.size();
   for (size_t i = 0; i < session->num_framesets(); ++i) {
-    Expected<Frameset> set = session->ReadFrameset(i);
-    if (!set) ThrowStatus(set.status(), folder);
-    for (size_t c = 0; c < set->frames.size() && c < data.cameras.size(); ++c) {
-      if (!set->frames[c]) {
-        ++result.num_dropped;
-        continue;
-      }
-      const cv::Mat gray = GrayOf(set->frames[c]->image);
-      RigCamera& camera = data.cameras[c];
-      if (camera.width == 0) {
-        camera.width = gray.cols;
-        camera.height = gray.rows;
-      } else if (camera.width != gray.cols || camera.height != gray.rows) {
-        throw InvalidArgument(fmt::format("{}: frameset {} of camera {} is {}x{}, its others {}x{}",
-                                          folder.string(), i, camera.name, gray.cols, gray.rows,
-                                          camera.width, camera.height));
-      }
-      ++result.num_images;
-      ImageDetection detection = DetectBoard(gray, board, options);
-      for (const std::string& reason : detection.rejected) {
-        result.rejected[c].push_back(fmt::format("frameset {}: {}", i, reason));
-      }
-      if (detection.faces.empty() && detection.rejected.empty()) {
-        result.rejected[c].push_back(fmt::format("frameset {}: no board found", i));
-      }
-      for (BoardDetection& face : detection.faces) {
-        data.views.push_back({static_cast<int>(c), static_cast<int>(i), std::move(face)});
-      }
+    std::optional<std::vector<CachedCameraDetection>> cameras;
+    if (cache) cameras = cache->Load(i, num_cameras);
+    if (cameras) {
+      ++result.num_cached_framesets;
+    } else {
+      cameras = DetectFrameset(*session, i, num_cameras, board, options, folder);
+      if (cache) cache->Store(i, *cameras);
     }
+    AddFrameset(i, std::move(*cameras), folder, result);
     if (progress) progress->Advance();
   }
   if (data.views.empty()) {

@@ -8,38 +8,27 @@
 #include <random>
 #include <set>
 
+#include "calib/plate_crossing.h"
 #include "core/error.h"
 #include "core/options.h"
 
 namespace footscan {
 
-namespace {
-
-BoardDefinition SmallCharuco(const std::string& id, double thickness_m) {
-  BoardDefinition board;
-  board.id = id;
-  board.type = BoardType::kCharuco;
-  board.squares_x = 7;
-  board.squares_y = 5;
-  board.square_size_m = 0.025;
-  board.marker_size_m = 0.018;
-  board.dictionary = "DICT_5X5_250";
-  board.margin_m = 0.008;
-  board.double_sided = DoubleSidedOptions{thickness_m, -1};
-  return board;
-}
-
-}  // namespace
-
 BoardDefinition CalibSceneOptions::DefaultMovingBoard() {
-  return SmallCharuco("moving-charuco-7x5-25mm", 0.004);
-}
-
-BoardDefinition CalibSceneOptions::DefaultGlassBoard() {
-  BoardDefinition board = SmallCharuco("glass-charuco-7x5-25mm", 0.003);
-  board.first_marker_id = 40;  // distinct from the moving board's 0..33
+  BoardDefinition board;
+  board.id = "charuco-9x7-20mm-double";
+  board.type = BoardType::kCharuco;
+  board.squares_x = 9;
+  board.squares_y = 7;
+  board.square_size_m = 0.020;
+  board.marker_size_m = 0.015;
+  board.dictionary = "DICT_5X5_100";
+  board.margin_m = 0.008;
+  board.double_sided = DoubleSidedOptions{0.005, -1};
   return board;
 }
+
+BoardDefinition CalibSceneOptions::DefaultGlassBoard() { return DefaultMovingBoard(); }
 
 void CalibSceneOptions::Check() const {
   moving_board.Check();
@@ -53,6 +42,14 @@ void CalibSceneOptions::Check() const {
   check.InRange("max_tilt_rad", max_tilt_rad, 0.0, 1.2);
   check.GreaterEqual("image_margin_px", image_margin_px, 0.0);
   check.GreaterEqual("max_attempts", max_attempts, 1);
+  check.InRange("below_fraction", below_fraction, 0.0, 0.9);
+  check.Greater("below_min_gap_m", below_min_gap_m, 0.0);
+  check.Greater("below_max_depth_m", below_max_depth_m, below_min_gap_m);
+  check.InRange("below_max_tilt_rad", below_max_tilt_rad, 0.0, 1.2);
+  check.GreaterEqual("glass_margin_m", glass_margin_m, 0.0);
+  check.That("moving_board", moving_board.id,
+             below_fraction == 0.0 || moving_board.double_sided.has_value(),
+             "must be double-sided to be held under the glass (below_fraction > 0)");
   check.That("glass_board", glass_board.id, !glass_poses || glass_board.double_sided.has_value(),
              "must be double-sided to be seen from above and below");
   check.That("glass_board", glass_board.id,
@@ -72,6 +69,16 @@ int CalibScene::FullViews(camera_id_t camera) const {
                                         [&](const BoardSighting& s) { return s.camera == camera; }));
 }
 
+bool EntersGlassTop(const GlassPlate& plate, const Eigen::Vector3d& camera,
+                    const Eigen::Vector3d& point, double margin_m) {
+  // The straight line meets the top within millimetres of the refracted ray (the slab only
+  // shifts the ray sideways below the top surface).
+  const double s = (camera.z() - plate.offset_m) / (camera.z() - point.z());
+  const Eigen::Vector3d entry = camera + s * (point - camera);
+  return std::abs(entry.x()) <= 0.5 * plate.size_x_m - margin_m &&
+         std::abs(entry.y()) <= 0.5 * plate.size_y_m - margin_m;
+}
+
 bool SeesFullBoard(const Rig& rig, const RigCamera& camera, const BoardDefinition& board,
                    BoardFace face, const Rigid3d& world_from_board, double margin_px) {
   if (face == BoardFace::kBack && !board.double_sided) return false;
@@ -82,9 +89,15 @@ bool SeesFullBoard(const Rig& rig, const RigCamera& camera, const BoardDefinitio
       world_from_board * Eigen::Vector3d(0, 0, face == BoardFace::kFront ? 0.0 : board.Thickness());
   if (!((camera.center_in_world() - on_face).dot(outward) > 0.0)) return false;
   const PinholeCamera pinhole = camera.Pinhole();
+  const GlassPlate* plate = rig.plate ? &*rig.plate : nullptr;
   for (const Eigen::Vector3d& corner : BoardCornerPositions(board, face)) {
-    const ProjectionResult projection = rig.Project(camera.id, world_from_board * corner);
+    const Eigen::Vector3d point = world_from_board * corner;
+    const ProjectionResult projection = ProjectAcrossPlate(camera, plate, point);
     if (!projection.ok() || !pinhole.InImage(projection.pixel, margin_px)) return false;
+    if (plate != nullptr && camera.role == CameraRole::kAbove && BelowGlassMiddle(*plate, point) &&
+        !EntersGlassTop(*plate, camera.center_in_world(), point, 0.0)) {
+      return false;
+    }
   }
   return true;
 }
@@ -135,6 +148,46 @@ Rigid3d DrawMovingPose(const RigCamera& camera, const CalibSceneOptions& options
   return Rigid3d(Eigen::Quaterniond(rotation), center - rotation * pattern_center);
 }
 
+// A board under the glass, front face up, its normal halfway between the vertical and the
+// direction to `camera` (above), tilted at random; the cameras below see its back face.
+Rigid3d DrawBelowGlassPose(const RigCamera& camera, const GlassPlate& plate,
+                           const CalibSceneOptions& options, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const BoardDefinition& board = options.moving_board;
+  const double bottom = plate.offset_m - plate.thickness_m;
+  const Eigen::Vector3d center(
+      (2 * unit(rng) - 1) * options.volume_half_x_m, (2 * unit(rng) - 1) * options.volume_half_y_m,
+      bottom - options.below_min_gap_m -
+          unit(rng) * (options.below_max_depth_m - options.below_min_gap_m));
+  const Eigen::Vector3d up =
+      ((camera.center_in_world() - center).normalized() + Eigen::Vector3d::UnitZ()).normalized();
+  Eigen::Vector3d axis = up.unitOrthogonal();
+  axis = Eigen::AngleAxisd(2 * std::numbers::pi * unit(rng), up) * axis;
+  const Eigen::Vector3d facing = Eigen::AngleAxisd(options.below_max_tilt_rad * unit(rng), axis) * up;
+  const Eigen::Matrix3d rotation = FacingRotation(facing, std::numbers::pi * (2 * unit(rng) - 1));
+  const Eigen::Vector3d pattern_center(0.5 * board.PatternWidth(), 0.5 * board.PatternHeight(),
+                                       0.5 * board.Thickness());
+  return Rigid3d(Eigen::Quaterniond(rotation), center - rotation * pattern_center);
+}
+
+// The highest point of the board slab in the world.
+double HighestZ(const BoardDefinition& board, const Rigid3d& world_from_board) {
+  double highest = -1e9;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d corner((i & 1) ? board.PatternWidth() + board.margin_m : -board.margin_m,
+                                 (i & 2) ? board.PatternHeight() + board.margin_m : -board.margin_m,
+                                 (i & 4) ? board.Thickness() : 0.0);
+    highest = std::max(highest, (world_from_board * corner).z());
+  }
+  return highest;
+}
+
+// Whether pose k of n moving poses is held under the glass: the k-th of a regular
+// interleaving with the given share (k = 3, 7, 11, ... for a quarter).
+bool IsBelowPose(int k, double fraction) {
+  return std::floor((k + 1) * fraction + 1e-9) > std::floor(k * fraction + 1e-9);
+}
+
 }  // namespace
 
 CalibScene MakeCalibScene(const Rig& rig, const CalibSceneOptions& options) {
@@ -146,38 +199,68 @@ CalibScene MakeCalibScene(const Rig& rig, const CalibSceneOptions& options) {
     scene.boards.push_back(options.glass_board);
   }
   std::mt19937_64 rng(options.seed * 0x2545F4914F6CDD1Dull + 5);
+  std::uniform_real_distribution<double> yaw(-0.3, 0.3);
+  const bool has_below = rig.plate && options.below_fraction > 0.0;
+  std::vector<const RigCamera*> above;
+  for (const RigCamera& camera : rig.cameras) {
+    if (camera.role == CameraRole::kAbove) above.push_back(&camera);
+  }
+  auto add = [&](const std::string& board_id, const Rigid3d& pose, bool on_glass, bool below,
+                 camera_id_t aimed_at) {
+    scene.poses.push_back({static_cast<int>(scene.poses.size()), board_id, pose, on_glass, below,
+                           aimed_at});
+  };
+  // Frameset 0: the board on the marks (centre, yaw 0), the world frame of the calibration.
+  if (options.glass_poses) {
+    add(options.glass_board.id, BoardLyingOnGlass(options.glass_board, Eigen::Vector2d::Zero(), 0.0),
+        true, false, kInvalidId<camera_id_t>);
+  }
+  int num_above_poses = 0, num_below_poses = 0;
   for (int k = 0; k < options.moving_poses; ++k) {
-    const RigCamera& camera = rig.cameras[k % rig.cameras.size()];
+    const bool below = has_below && !above.empty() && IsBelowPose(k, options.below_fraction);
+    const RigCamera& camera = below ? *above[num_below_poses % above.size()]
+                                    : rig.cameras[num_above_poses % rig.cameras.size()];
     bool found = false;
     for (int attempt = 0; attempt < options.max_attempts && !found; ++attempt) {
-      const Rigid3d pose = DrawMovingPose(camera, options, rng);
-      if (LowestZ(options.moving_board, pose) < 0.002) continue;  // keep 2 mm above the glass
+      const Rigid3d pose = below ? DrawBelowGlassPose(camera, *rig.plate, options, rng)
+                                 : DrawMovingPose(camera, options, rng);
+      if (below) {
+        const double bottom = rig.plate->offset_m - rig.plate->thickness_m;
+        if (HighestZ(options.moving_board, pose) > bottom - options.below_min_gap_m) continue;
+      } else if (LowestZ(options.moving_board, pose) < 0.002) {
+        continue;  // keep 2 mm above the glass
+      }
       if (!SeesFullBoard(rig, camera, options.moving_board, BoardFace::kFront, pose,
                          options.image_margin_px)) {
         continue;
       }
-      scene.poses.push_back({static_cast<int>(scene.poses.size()), options.moving_board.id, pose,
-                             false, camera.id});
+      if (below && !EntersGlassTop(*rig.plate, camera.center_in_world(),
+                                   pose * Eigen::Vector3d(0.5 * options.moving_board.PatternWidth(),
+                                                          0.5 * options.moving_board.PatternHeight(), 0),
+                                   options.glass_margin_m)) {
+        continue;
+      }
+      add(options.moving_board.id, pose, false, below, camera.id);
       found = true;
     }
     if (!found) {
       throw NumericalError(fmt::format(
-          "MakeCalibScene: no pose of board \"{}\" fully visible to camera {} ({}) in {} "
+          "MakeCalibScene: no pose of board \"{}\" {}fully visible to camera {} ({}) in {} "
           "attempts; make the board smaller or the volume larger", options.moving_board.id,
-          camera.id, camera.name, options.max_attempts));
+          below ? "under the glass " : "", camera.id, camera.name, options.max_attempts));
     }
+    (below ? num_below_poses : num_above_poses)++;
   }
   if (options.glass_poses) {
-    // Over every pod under the glass, and at the centre.
-    std::set<double> xs = {0.0};
+    // Over every pod under the glass.
+    std::set<double> xs;
     for (const RigCamera& camera : rig.cameras) {
       if (camera.role == CameraRole::kBelow) xs.insert(std::round(camera.center_in_world().x() * 1e6) / 1e6);
     }
-    std::uniform_real_distribution<double> yaw(-0.3, 0.3);
     for (double x : xs) {
-      scene.poses.push_back({static_cast<int>(scene.poses.size()), options.glass_board.id,
-                             BoardLyingOnGlass(options.glass_board, Eigen::Vector2d(x, 0.0), yaw(rng)),
-                             true, kInvalidId<camera_id_t>});
+      if (x == 0.0) continue;  // the world pose is there already
+      add(options.glass_board.id, BoardLyingOnGlass(options.glass_board, Eigen::Vector2d(x, 0.0), yaw(rng)),
+          true, false, kInvalidId<camera_id_t>);
     }
   }
   for (const CalibBoardPose& pose : scene.poses) {

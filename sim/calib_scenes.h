@@ -5,10 +5,19 @@
 //    the working volume (seeded), the printed face turned towards that camera with a random
 //    tilt and in-plane rotation, redrawn until the whole board is inside the camera's image.
 //    For cameras under the glass the board is double-sided or faces down, above the glass.
+//  - Under-glass poses: a share (below_fraction) of the moving poses holds the double-sided
+//    board under the glass, its front face up and tilted towards a camera above (round robin
+//    over the cameras above), which sees it through the slab at steep incidence: this is what
+//    makes the glass thickness observable (docs/calibration.md); the cameras below see its
+//    back face directly.
 //  - Glass poses: a double-sided board lying on the glass top (calib/board.h
 //    BoardLyingOnGlass), its front seen from above and its back through the glass from below,
-//    so the plate's position is observable (REFRACTION.md); one pose over each pod under the
-//    glass and one at the centre, with random yaw.
+//    so the plate's position is observable (REFRACTION.md). The first is frameset 0, centred
+//    on the plate with yaw 0 ("on the marks"): it defines the world frame for calibration
+//    (calib/calibrate.h, world_frame_index 0). The others (over each pod under the glass,
+//    random yaw) come after the moving poses.
+// By default one double-sided board serves every role, as in the lab
+// procedure: `footscan calibrate` uses one board per session.
 // A pose is world_from_board (board frame of calib/board.h).
 #pragma once
 
@@ -28,6 +37,11 @@ struct CalibSceneOptions {
   BoardDefinition moving_board = DefaultMovingBoard();  // the hand-held board
   BoardDefinition glass_board = DefaultGlassBoard();    // double-sided, lies on the glass
   int moving_poses = 96;               // framesets with the moving board, >= 0
+  double below_fraction = 0.25;        // share of moving poses under the glass, [0, 0.9]
+  double below_min_gap_m = 0.01;       // board under the glass: its top this far below, m, > 0
+  double below_max_depth_m = 0.07;     // its centre at most this far below the bottom, m
+  double below_max_tilt_rad = 0.26;    // random tilt about its aim, [0, 1.2]
+  double glass_margin_m = 0.01;        // rays from above enter the glass this far inside, m
   double min_height_m = 0.03;          // board centre height above the glass, metres, > 0
   double max_height_m = 0.20;          // metres, > min_height_m
   double volume_half_x_m = 0.12;       // centre within +-this of the plate centre along x
@@ -38,8 +52,10 @@ struct CalibSceneOptions {
   bool glass_poses = true;             // add the boards lying on the glass
   uint64_t seed = 1;
 
-  static BoardDefinition DefaultMovingBoard();  // ChArUco 7 x 5, 25 mm, double-sided 4 mm
-  static BoardDefinition DefaultGlassBoard();   // ChArUco 7 x 5, 25 mm, double-sided 3 mm
+  // Both: ChArUco 9 x 7 of 20 mm (15 mm markers), DICT_5X5_100, double-sided 5 mm, 8 mm
+  // margin: one board in every role (48 corners a face, whole in every lab camera's view).
+  static BoardDefinition DefaultMovingBoard();
+  static BoardDefinition DefaultGlassBoard();
   void Check() const;  // throws InvalidArgument naming the field
 };
 
@@ -48,6 +64,7 @@ struct CalibBoardPose {
   std::string board_id;         // which board of the scene
   Rigid3d world_from_board;
   bool on_glass = false;        // lying on the glass top
+  bool below_glass = false;     // held under the glass
   camera_id_t aimed_at = kInvalidId<camera_id_t>;  // the camera a moving pose was drawn for
 };
 
@@ -67,10 +84,16 @@ struct CalibScene {
 };
 
 // Whether `camera` sees face `face` of the board at world_from_board entirely: every corner
-// projects (through the glass for cameras below it) at least margin_px inside the image, and
-// the face is turned towards the camera.
+// projects (through the glass when the camera and the corner are on either side of it,
+// calib/plate_crossing.h) at least margin_px inside the image, and the face is turned towards
+// the camera. Corners seen through the glass from above must enter its top inside the plate.
 bool SeesFullBoard(const Rig& rig, const RigCamera& camera, const BoardDefinition& board,
                    BoardFace face, const Rigid3d& world_from_board, double margin_px);
+
+// Whether the line from a camera above the glass to a point under it meets the glass top at
+// least margin_m inside the plate's outline (the refracted ray enters within millimetres).
+bool EntersGlassTop(const GlassPlate& plate, const Eigen::Vector3d& camera_center,
+                    const Eigen::Vector3d& point_in_world, double margin_m);
 
 // Throws NumericalError naming the camera if no pose fully visible to it is found.
 CalibScene MakeCalibScene(const Rig& rig, const CalibSceneOptions& options = {});

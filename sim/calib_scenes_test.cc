@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
+#include "calib/plate_crossing.h"
 #include "core/error.h"
 #include "sim/rig_layouts.h"
 
@@ -15,8 +18,9 @@ RigLayoutOptions NoProjectors() {
   return options;
 }
 
-// Every camera of the lab rig sees at least 8 full boards (96 moving poses over 12 cameras),
-// through the glass for the cameras under it.
+// Every camera of the lab rig sees at least 8 full boards (96 moving poses, 72 above the glass
+// over 12 cameras, 24 under it over the 8 cameras above), through the glass where it lies
+// between them.
 TEST(CalibScenes, EveryCameraSeesFullBoards) {
   const Rig rig = MakeRigLayout(NoProjectors()).rig;
   const CalibScene scene = MakeCalibScene(rig);
@@ -30,13 +34,71 @@ TEST(CalibScenes, EveryCameraSeesFullBoards) {
     EXPECT_TRUE(SeesFullBoard(rig, rig.Camera(s.camera), scene.Board(pose.board_id), s.face,
                               pose.world_from_board, 10.0));
   }
-  // Moving boards stay above the glass.
+  // Moving boards stay above the glass, or under its bottom (12 mm) by at least 10 mm.
+  int below = 0;
   for (const CalibBoardPose& pose : scene.poses) {
     if (pose.on_glass) continue;
+    below += pose.below_glass;
     for (const Eigen::Vector3d& corner : BoardCornerPositions(scene.Board(pose.board_id))) {
-      EXPECT_GT((pose.world_from_board * corner).z(), 0.0);
+      if (pose.below_glass) {
+        EXPECT_LT((pose.world_from_board * corner).z(), -0.022);
+      } else {
+        EXPECT_GT((pose.world_from_board * corner).z(), 0.0);
+      }
     }
   }
+  EXPECT_EQ(below, 24);
+}
+
+// A board under the glass is seen whole through the glass by the camera above it was aimed
+// at, and at least half of its back face's corners by a camera below in most poses (the
+// cameras below are only 0.26-0.33 m away: the board is rarely whole in their view); every
+// camera above gets 3 such poses.
+TEST(CalibScenes, BoardsUnderTheGlassSeenFromAboveAndBelow) {
+  const Rig rig = MakeRigLayout(NoProjectors()).rig;
+  const CalibScene scene = MakeCalibScene(rig);
+  std::map<camera_id_t, int> aimed;
+  int seen_below = 0;
+  for (const CalibBoardPose& pose : scene.poses) {
+    if (!pose.below_glass) continue;
+    ++aimed[pose.aimed_at];
+    EXPECT_EQ(rig.Camera(pose.aimed_at).role, CameraRole::kAbove);
+    bool aimed_sees = false, below_sees = false;
+    for (const BoardSighting& s : scene.sightings) {
+      if (s.frameset != pose.frameset) continue;
+      aimed_sees |= s.camera == pose.aimed_at && s.face == BoardFace::kFront;
+      below_sees |= rig.Camera(s.camera).role == CameraRole::kBelow && s.face == BoardFace::kBack;
+    }
+    EXPECT_TRUE(aimed_sees) << "frameset " << pose.frameset;
+    const BoardDefinition& board = scene.Board(pose.board_id);
+    for (const RigCamera& camera : rig.cameras) {
+      if (camera.role != CameraRole::kBelow) continue;
+      int inside = 0;
+      for (const Eigen::Vector3d& corner : BoardCornerPositions(board, BoardFace::kBack)) {
+        const ProjectionResult p = ProjectAcrossPlate(camera, &*rig.plate, pose.world_from_board * corner);
+        inside += p.ok() && camera.Pinhole().InImage(p.pixel, 5.0);
+      }
+      below_sees |= 2 * inside >= board.NumCorners();
+    }
+    seen_below += below_sees;
+  }
+  EXPECT_EQ(aimed.size(), 8u);
+  for (const auto& [camera, count] : aimed) EXPECT_EQ(count, 3) << camera;
+  EXPECT_GE(seen_below, 16);  // of 24
+}
+
+// Frameset 0 is the board on the marks: centred on the plate, yaw 0 (the calibration's world).
+TEST(CalibScenes, FirstFramesetIsTheBoardOnTheMarks) {
+  const Rig rig = MakeRigLayout(NoProjectors()).rig;
+  const CalibScene scene = MakeCalibScene(rig);
+  ASSERT_FALSE(scene.poses.empty());
+  const CalibBoardPose& world = scene.poses.front();
+  EXPECT_TRUE(world.on_glass);
+  const Rigid3d expected =
+      BoardLyingOnGlass(scene.Board(world.board_id), Eigen::Vector2d::Zero(), 0.0);
+  EXPECT_LT((world.world_from_board.translation - expected.translation).norm(), 1e-15);
+  EXPECT_LT(world.world_from_board.rotation.angularDistance(expected.rotation), 1e-15);
+  EXPECT_EQ(scene.boards.size(), 1u);  // one double-sided board in every role
 }
 
 // The board on the glass: its back face lies on the top surface and is seen from below by
@@ -93,8 +155,9 @@ TEST(CalibScenes, Seeded) {
 TEST(CalibScenes, ImpossibleBoardNamesTheCamera) {
   const Rig rig = MakeRigLayout(NoProjectors()).rig;
   CalibSceneOptions options;
-  options.moving_board.square_size_m = 0.2;  // 1.4 m wide: no camera sees it whole
+  options.moving_board.square_size_m = 0.2;  // 1.8 m wide: no camera sees it whole
   options.moving_board.marker_size_m = 0.15;
+  options.glass_board = options.moving_board;
   options.max_attempts = 5;
   try {
     MakeCalibScene(rig, options);

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <thread>
 
+#include "calib/board.h"
 #include "calib/rig_io.h"
 #include "core/error.h"
 #include "core/image.h"
@@ -394,6 +395,9 @@ SimRecordSummary RecordSimSession(const SimScene& scene, const std::filesystem::
   }
   if (options.write_masks) truth.masks = std::string(kTruthMaskPattern);
   WriteGroundTruth(session / "truth", truth);
+  // The boards of a calibration session, where `footscan calibrate SESSION` looks for them
+  // (an operator puts the printed boards' file there; the truth keeps its own copy).
+  if (truth.calibration) SaveBoardFile(session / "boards.json", truth.calibration->boards);
   WriteSimSceneFile(session / "truth" / "scene.json", scene);
 
   SimRecordSummary summary;

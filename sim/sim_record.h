@@ -10,7 +10,9 @@
 //
 // Beside the session, SESSION/truth/ holds the ground truth (sim/ground_truth.h, all
 // framesets; for calibration scenes the true board poses), the foreground masks of every
-// camera and frameset, and scene.json (the scene, every field written out).
+// camera and frameset, and scene.json (the scene, every field written out). A calibration
+// session also gets SESSION/boards.json (the boards it shows, calib/board.h), which
+// `footscan calibrate SESSION` reads by default.
 #pragma once
 
 #include <nlohmann/json.hpp>
