@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "calib/board.h"
 #include "calib/detect.h"
+#include "calib/plate_crossing.h"
 #include "capture/session_reader.h"
 #include "capture/session_tools.h"
 #include "core/error.h"
@@ -114,7 +116,8 @@ TEST(SimRecord, CalibrationSceneRecordsBoardsAndTheirTruePoses) {
   const SimScene scene = ParseSimScene(doc, "calibration.json");
   const std::filesystem::path session = TempDir("calibration") / "session";
   const SimRecordSummary summary = RecordSimSession(scene, session);
-  // 2 moving poses, then the board on the glass at the centre and over camera 9's pod.
+  // The board on the glass at the centre (the world frame), 2 moving poses, then the board on
+  // the glass over camera 9's pod.
   EXPECT_EQ(summary.framesets_rendered, 4);
   ExpectFramesEqualDirectRender(session, scene);
 
@@ -122,7 +125,8 @@ TEST(SimRecord, CalibrationSceneRecordsBoardsAndTheirTruePoses) {
   EXPECT_EQ(truth.kind, "calibration");
   EXPECT_TRUE(truth.framesets.empty());
   ASSERT_TRUE(truth.calibration);
-  ASSERT_EQ(truth.calibration->boards.size(), 2u);
+  ASSERT_EQ(truth.calibration->boards.size(), 1u);  // one double-sided board in every role
+  EXPECT_EQ(LoadBoardFile(session / "boards.json"), truth.calibration->boards);
   ASSERT_EQ(truth.calibration->poses.size(), 4u);
   const CalibScene direct = MakeCalibScene(SimSceneRenderer(scene).rig(), scene.calibration);
   for (size_t k = 0; k < 4; ++k) {
@@ -135,11 +139,13 @@ TEST(SimRecord, CalibrationSceneRecordsBoardsAndTheirTruePoses) {
     EXPECT_LT((b.world_from_board.translation - a.world_from_board.translation).norm(), 1e-12);
     EXPECT_LT(b.world_from_board.rotation.angularDistance(a.world_from_board.rotation), 1e-12);
   }
+  EXPECT_TRUE(truth.calibration->poses[0].on_glass);
   EXPECT_TRUE(truth.calibration->poses[3].on_glass);
   // Camera 9 (below the glass) sees the back of the board lying on the glass.
   bool below_sees_back = false;
   for (const BoardSighting& s : truth.calibration->sightings) {
-    below_sees_back |= s.camera == 9 && s.face == BoardFace::kBack && s.frameset >= 2;
+    below_sees_back |= s.camera == 9 && s.face == BoardFace::kBack &&
+                       truth.calibration->poses[static_cast<size_t>(s.frameset)].on_glass;
   }
   EXPECT_TRUE(below_sees_back);
   std::filesystem::remove_all(session.parent_path());
@@ -147,12 +153,15 @@ TEST(SimRecord, CalibrationSceneRecordsBoardsAndTheirTruePoses) {
 
 // The rendered calibration frames are what calibration needs: every full-board sighting of the
 // truth is detected (calib/detect.h) in the recorded frame, the face right, and its corners
-// lie where the true rig projects the true board pose (through the glass for the camera below).
+// lie where the true rig projects the true board pose, through the glass where the ray
+// crosses it: upwards for the camera below, downwards for the camera above seeing the board
+// held under the glass (half of the 4 moving poses here).
 TEST(SimRecord, CalibrationBoardsAreDetectedWhereTheTruthProjectsThem) {
   nlohmann::json doc = ReadJsonFile(SceneFile("calibration.json"));
   doc["rig"] = {{"width", 640}, {"height", 512}, {"cameras", {3, 10}}};
-  doc["calibration"]["moving_poses"] = 2;
-  const SimScene scene = ParseSimScene(doc, "calibration.json");
+  doc["calibration"]["moving_poses"] = 4;
+  SimScene scene = ParseSimScene(doc, "calibration.json");
+  scene.calibration.below_fraction = 0.5;
   const std::filesystem::path session = TempDir("detect") / "session";
   RecordSimSession(scene, session);
   const GroundTruth truth = ReadGroundTruth(session / "truth");
@@ -163,9 +172,10 @@ TEST(SimRecord, CalibrationBoardsAreDetectedWhereTheTruthProjectsThem) {
   // Detection noise at 640 x 512 (squares of 10-20 px, oblique views) is a few tenths of a
   // pixel per corner; a bias of the rendering would show in every corner of a sighting.
   double worst_px = 0.0, worst_bias_px = 0.0, sum_squared = 0.0;
-  int num_corners = 0;
+  int num_corners = 0, under_glass_from_above = 0;
   for (const BoardSighting& sighting : truth.calibration->sightings) {
     const CalibBoardPose& pose = truth.calibration->poses[static_cast<size_t>(sighting.frameset)];
+    under_glass_from_above += sighting.camera == 3 && pose.world_from_board.translation.z() < -0.012;
     const BoardDefinition* board = nullptr;
     for (const BoardDefinition& b : truth.calibration->boards) {
       if (b.id == pose.board_id) board = &b;
@@ -185,8 +195,9 @@ TEST(SimRecord, CalibrationBoardsAreDetectedWhereTheTruthProjectsThem) {
     // Per sighting, the mean offset (a rendering or model bias) and every corner's error.
     Eigen::Vector2d mean_error = Eigen::Vector2d::Zero();
     for (size_t i = 0; i < face->size(); ++i) {
-      const ProjectionResult projected = truth.rig.Project(
-          sighting.camera, pose.world_from_board * corners[static_cast<size_t>(face->corner_ids[i])]);
+      const ProjectionResult projected = ProjectAcrossPlate(
+          truth.rig.Camera(sighting.camera), &*truth.rig.plate,
+          pose.world_from_board * corners[static_cast<size_t>(face->corner_ids[i])]);
       ASSERT_TRUE(projected.ok());
       const Eigen::Vector2d error = face->pixels[i] - projected.pixel;
       mean_error += error / static_cast<double>(face->size());
@@ -196,6 +207,7 @@ TEST(SimRecord, CalibrationBoardsAreDetectedWhereTheTruthProjectsThem) {
     }
     worst_bias_px = std::max(worst_bias_px, mean_error.norm());
   }
+  EXPECT_EQ(under_glass_from_above, 2);  // both boards under the glass, seen through it
   const double rms_px = std::sqrt(sum_squared / std::max(1, num_corners));
   RecordProperty("corner_rms_px", std::to_string(rms_px));
   RecordProperty("worst_sighting_bias_px", std::to_string(worst_bias_px));
