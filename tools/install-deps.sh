@@ -20,6 +20,8 @@ packages=(
   libaravis-dev aravis-tools libusb-1.0-0-dev libumockdev-dev umockdev libglib2.0-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev iproute2 python3 python3-numpy
+  # batch executor on Slurm, and the single-node Slurm of the tests (tools/ci/slurm/)
+  slurmctld slurmd slurm-client munge
 )
 
 missing=()

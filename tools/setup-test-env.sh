@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Prepares this machine for the tests: whatever the tests need beyond packages (loopback
-# addresses for the fake GigE Vision cameras, ...). Idempotent; run as root (CI is root).
+# addresses for the fake GigE Vision cameras, the single-node Slurm of the batch test, ...).
+# Idempotent; run as root (CI is root).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 for step in "$here"/ci/setup-*.sh; do
@@ -8,3 +9,6 @@ for step in "$here"/ci/setup-*.sh; do
   echo "setup-test-env: $(basename "$step")"
   bash "$step"
 done
+# munge, slurmctld and slurmd on localhost (docs/batch.md); kept when already running.
+echo "setup-test-env: slurm/start.sh"
+bash "$here/ci/slurm/start.sh"
