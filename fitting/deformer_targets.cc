@@ -181,8 +181,7 @@ Registration RegisterScan(const SubdivisionMap& map, const FaceMatrix& model_fac
     reg.setFromTriplets(regular.begin(), regular.end());
     normal += reg;
     const Eigen::VectorXd b = A.transpose() * weights.cwiseProduct(rhs);
-    if (round == 0) solver.analyzePattern(normal);
-    solver.factorize(normal);
+    solver.compute(normal);  // the pattern changes with the correspondences
     if (solver.info() != Eigen::Success) {
       throw NumericalError("RegisterScan: the registration's normal equations are singular");
     }

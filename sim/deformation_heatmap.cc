@@ -163,4 +163,51 @@ DeformationHeatmap MakeDeformationHeatmap(const VertexMatrix& rigid, const Verte
   return heatmap;
 }
 
+Image MakeDeformationHeatmapRow(const std::vector<HeatmapPanel>& panels, const FaceMatrix& faces,
+                                const DeformationHeatmapOptions& options, double* scale_max_mm) {
+  options.Check();
+  if (panels.empty()) throw InvalidArgument("MakeDeformationHeatmapRow: no panels");
+  double scale = options.max_mm;
+  if (scale <= 0) {
+    for (const HeatmapPanel& p : panels) {
+      if (p.rigid.rows() != p.deformed.rows() || p.rigid.rows() == 0) continue;
+      scale = std::max(scale, 1e3 * (p.deformed - p.rigid).rowwise().norm().maxCoeff());
+    }
+    scale = std::max(scale, 1e-3);
+  }
+  DeformationHeatmapOptions one = options;
+  one.colour_bar = false;
+  one.max_mm = scale;
+  std::vector<cv::Mat3b> images;
+  int height = 0, width = 0;
+  for (const HeatmapPanel& p : panels) {
+    const DeformationHeatmap map = MakeDeformationHeatmap(p.rigid, p.deformed, faces, p.contact, one);
+    const cv::Mat view = ToCvMat(map.image);
+    cv::Mat3b turned;
+    cv::rotate(view, turned, cv::ROTATE_90_COUNTERCLOCKWISE);  // world +x (toes) up
+    height = std::max(height, turned.rows);
+    width += turned.cols;
+    images.push_back(turned.clone());
+  }
+  constexpr int kCaptionPx = 24;
+  const int m = options.margin_px;
+  const int bar = options.colour_bar ? kBarWidthPx + kLabelWidthPx + m : 0;
+  cv::Mat3b canvas(height + kCaptionPx + m, width + bar, cv::Vec3b(40, 40, 40));
+  int x = 0;
+  for (size_t i = 0; i < images.size(); ++i) {
+    images[i].copyTo(canvas(cv::Rect(x, kCaptionPx + (height - images[i].rows), images[i].cols,
+                                     images[i].rows)));
+    cv::putText(canvas, panels[i].caption, {x + 6, kCaptionPx - 6}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+    x += images[i].cols;
+  }
+  if (options.colour_bar) DrawColourBar(canvas, m + kCaptionPx / 2, scale);
+  if (scale_max_mm != nullptr) *scale_max_mm = scale;
+  Image image(ImageFormat{canvas.cols, canvas.rows, 3, SampleType::kU8});
+  for (int y = 0; y < canvas.rows; ++y) {
+    std::copy_n(canvas.ptr<uint8_t>(y), static_cast<size_t>(canvas.cols) * 3, image.Row(y));
+  }
+  return image;
+}
+
 }  // namespace footscan

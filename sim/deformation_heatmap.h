@@ -9,6 +9,7 @@
 #include "core/image.h"
 #include "core/mesh.h"
 
+#include <string>
 #include <vector>
 
 namespace footscan {
@@ -34,5 +35,20 @@ DeformationHeatmap MakeDeformationHeatmap(const VertexMatrix& rigid, const Verte
                                           const FaceMatrix& faces,
                                           const std::vector<uint8_t>& contact,
                                           const DeformationHeatmapOptions& options = {});
+
+// One panel of a row of heat maps (e.g. the deformation network's predicted deformation over a
+// rocking sequence, the paper's Fig. 7b): the surface without and with the deformation.
+struct HeatmapPanel {
+  VertexMatrix rigid, deformed;   // same faces
+  std::vector<uint8_t> contact;   // per vertex, 1 = on the glass
+  std::string caption;            // drawn above the panel
+};
+
+// The panels side by side on one colour scale (options.max_mm; 0: the largest displacement of
+// all panels), each sole turned so the toes point up, a caption over each and one colour bar.
+// Throws InvalidArgument for no panels or mismatched sizes.
+Image MakeDeformationHeatmapRow(const std::vector<HeatmapPanel>& panels, const FaceMatrix& faces,
+                                const DeformationHeatmapOptions& options = {},
+                                double* scale_max_mm = nullptr);
 
 }  // namespace footscan

@@ -33,13 +33,33 @@ struct FrameEvaluation {
   std::string error;
   SurfaceError surface;
   double contact_iou = 0;
+  bool deformer = false;          // fitted with the deformer stage: the linear-only fit below
+  SurfaceError linear_surface;
+  double linear_contact_iou = 0;
+  bool truth_contact = false;     // the true foot touches the glass in this frame
   double foot_length_error_m = 0;  // fitted - true
   double ball_width_error_m = 0;
   double heel_width_error_m = 0;
 };
 
+// Surface and contact figures averaged over frames (one fit variant).
+struct FitAccuracy {
+  int num_frames = 0;
+  double mean_error_m = 0, p95_error_m = 0;  // means over the frames
+  double contact_mean_error_m = 0, contact_p95_error_m = 0;  // over frames with true contact
+  double mean_contact_iou = 0, min_contact_iou = 0;
+  nlohmann::json ToJson() const;  // millimetres
+};
+
 struct FitEvaluation {
   std::vector<FrameEvaluation> frames;
+  // Fits with the deformer stage: the linear-only and the deformer results over the frames
+  // that have both; `no_contact_max_increase_m`: the largest mean-error increase of the
+  // deformer over linear on frames whose truth has no contact (negative: always better).
+  bool deformer = false;
+  FitAccuracy linear, with_deformer;
+  int num_no_contact_frames = 0;
+  double no_contact_max_increase_m = 0;
   int num_fitted = 0, num_failed = 0;
   double mean_error_m = 0, p95_error_m = 0;  // mean over the fitted frames
   double contact_mean_error_m = 0, contact_p95_error_m = 0;

@@ -27,9 +27,12 @@ FrameEvaluation EvaluateFrame(const std::filesystem::path& frames_dir,
     out.error = record.error;
     return out;
   }
-  const TriMesh surface = ReadMesh(frames_dir / fmt::format("{:06d}-surface.ply", record.frameset));
+  const std::filesystem::path fit_dir = frames_dir.parent_path();
+  const TriMesh surface = ReadMesh(FrameSurfacePath(fit_dir, record.frameset));
   out.surface = MeasureSurfaceError(MeshVertices(surface), truth.fine_vertices, truth.fine_faces,
                                     truth.fine_contact);
+  out.truth_contact = std::any_of(truth.fine_contact.begin(), truth.fine_contact.end(),
+                                  [](uint8_t c) { return c != 0; });
   if (record.contact.size() != truth.model_contact.size()) {
     throw InvalidArgument(fmt::format(
         "frameset {}: the fit's contact vector has {} entries, the truth's model {}: the fit "
@@ -37,6 +40,13 @@ FrameEvaluation EvaluateFrame(const std::filesystem::path& frames_dir,
         record.frameset, record.contact.size(), truth.model_contact.size()));
   }
   out.contact_iou = ContactIoU(record.contact, truth.model_contact);
+  if (record.linear) {
+    const TriMesh linear = ReadMesh(FrameSurfacePath(fit_dir, record.frameset, true));
+    out.deformer = true;
+    out.linear_surface = MeasureSurfaceError(MeshVertices(linear), truth.fine_vertices,
+                                             truth.fine_faces, truth.fine_contact);
+    out.linear_contact_iou = ContactIoU(record.linear->contact, truth.model_contact);
+  }
   if (record.measurements) {
     FootMeasurementOptions options;
     options.side = ParseFootSide(side);
@@ -49,7 +59,62 @@ FrameEvaluation EvaluateFrame(const std::filesystem::path& frames_dir,
   return out;
 }
 
+void Accumulate(FitAccuracy& a, const SurfaceError& e, double iou, bool contact) {
+  if (a.num_frames == 0) a.min_contact_iou = 1.0;
+  ++a.num_frames;
+  a.mean_error_m += e.mean_m;
+  a.p95_error_m += e.p95_m;
+  a.mean_contact_iou += iou;
+  a.min_contact_iou = std::min(a.min_contact_iou, iou);
+  if (contact) {
+    a.contact_mean_error_m += e.contact_mean_m;
+    a.contact_p95_error_m += e.contact_p95_m;
+  }
+}
+
+void Finish(FitAccuracy& a, int contact_frames) {
+  if (a.num_frames == 0) return;
+  a.mean_error_m /= a.num_frames;
+  a.p95_error_m /= a.num_frames;
+  a.mean_contact_iou /= a.num_frames;
+  if (contact_frames > 0) {
+    a.contact_mean_error_m /= contact_frames;
+    a.contact_p95_error_m /= contact_frames;
+  }
+}
+
+// The linear and deformer sections over the frames fitted with the deformer stage.
+void SummarizeDeformer(FitEvaluation& eval) {
+  int contact_frames = 0;
+  eval.no_contact_max_increase_m = -1e9;
+  for (const FrameEvaluation& f : eval.frames) {
+    if (!f.fitted || !f.deformer) continue;
+    eval.deformer = true;
+    Accumulate(eval.linear, f.linear_surface, f.linear_contact_iou, f.truth_contact);
+    Accumulate(eval.with_deformer, f.surface, f.contact_iou, f.truth_contact);
+    contact_frames += f.truth_contact ? 1 : 0;
+    if (!f.truth_contact) {
+      ++eval.num_no_contact_frames;
+      eval.no_contact_max_increase_m = std::max(eval.no_contact_max_increase_m,
+                                                f.surface.mean_m - f.linear_surface.mean_m);
+    }
+  }
+  if (eval.num_no_contact_frames == 0) eval.no_contact_max_increase_m = 0.0;
+  Finish(eval.linear, contact_frames);
+  Finish(eval.with_deformer, contact_frames);
+}
+
 }  // namespace
+
+nlohmann::json FitAccuracy::ToJson() const {
+  return {{"num_frames", num_frames},
+          {"mean_error_mm", mean_error_m * 1e3},
+          {"p95_error_mm", p95_error_m * 1e3},
+          {"contact_mean_error_mm", contact_mean_error_m * 1e3},
+          {"contact_p95_error_mm", contact_p95_error_m * 1e3},
+          {"mean_contact_iou", mean_contact_iou},
+          {"min_contact_iou", min_contact_iou}};
+}
 
 FitEvaluation EvaluateFit(const std::filesystem::path& fit_dir,
                           const std::filesystem::path& truth_dir) {
@@ -59,8 +124,10 @@ FitEvaluation EvaluateFit(const std::filesystem::path& fit_dir,
   if (root.Get<std::string>("format") != kFitFormat) {
     root.Fail("format", "expected \"" + std::string(kFitFormat) + "\"");
   }
-  if (root.Get<int>("version") != kFitFormatVersion) {
-    root.Fail("version", "expected " + std::to_string(kFitFormatVersion));
+  const int version = root.Get<int>("version");
+  if (version < kFitFormatMinVersion || version > kFitFormatVersion) {
+    root.Fail("version", "expected " + std::to_string(kFitFormatMinVersion) + " to " +
+                             std::to_string(kFitFormatVersion));
   }
   const std::string side = root.Get<std::string>("side");
   const GroundTruth truth = ReadGroundTruth(truth_dir);
@@ -108,6 +175,7 @@ FitEvaluation EvaluateFit(const std::filesystem::path& fit_dir,
   } else {
     eval.min_contact_iou = 0.0;
   }
+  SummarizeDeformer(eval);
   return eval;
 }
 
@@ -126,10 +194,18 @@ nlohmann::json FitEvaluation::ToJson() const {
       j["foot_length_error_mm"] = f.foot_length_error_m * 1e3;
       j["ball_width_error_mm"] = f.ball_width_error_m * 1e3;
       j["heel_width_error_mm"] = f.heel_width_error_m * 1e3;
+      j["truth_contact"] = f.truth_contact;
+      if (f.deformer) {
+        j["linear"] = {{"mean_error_mm", f.linear_surface.mean_m * 1e3},
+                       {"p95_error_mm", f.linear_surface.p95_m * 1e3},
+                       {"contact_mean_error_mm", f.linear_surface.contact_mean_m * 1e3},
+                       {"contact_p95_error_mm", f.linear_surface.contact_p95_m * 1e3},
+                       {"contact_iou", f.linear_contact_iou}};
+      }
     }
     frames_json.push_back(j);
   }
-  return {{"num_frames", frames.size()},
+  nlohmann::json out = {{"num_frames", frames.size()},
           {"num_fitted", num_fitted},
           {"num_failed", num_failed},
           {"mean_error_mm", mean_error_m * 1e3},
@@ -142,10 +218,20 @@ nlohmann::json FitEvaluation::ToJson() const {
           {"max_abs_ball_width_error_mm", max_abs_ball_width_error_m * 1e3},
           {"max_abs_heel_width_error_mm", max_abs_heel_width_error_m * 1e3},
           {"frames", frames_json}};
+  if (deformer) {
+    out["linear"] = linear.ToJson();
+    out["deformer"] = with_deformer.ToJson();
+    out["deformer"]["no_contact_frames"] = num_no_contact_frames;
+    out["deformer"]["no_contact_max_increase_mm"] = no_contact_max_increase_m * 1e3;
+    const double lin = linear.contact_mean_error_m;
+    out["deformer"]["contact_error_reduction"] =
+        lin > 0 ? (lin - with_deformer.contact_mean_error_m) / lin : 0.0;
+  }
+  return out;
 }
 
 std::string FitEvaluation::Table() const {
-  return fmt::format(
+  std::string out = fmt::format(
       "frames evaluated             {} ({} fitted, {} failed)\n"
       "vertex error, mean           {:.2f} mm\n"
       "vertex error, 95th pct       {:.2f} mm\n"
@@ -158,6 +244,18 @@ std::string FitEvaluation::Table() const {
       contact_mean_error_m * 1e3, contact_p95_error_m * 1e3, mean_contact_iou, min_contact_iou,
       max_abs_foot_length_error_m * 1e3, max_abs_ball_width_error_m * 1e3,
       max_abs_heel_width_error_m * 1e3);
+  if (!deformer) return out;
+  out += fmt::format(
+      "\n{:<29}{:>10}{:>10}\n"
+      "{:<29}{:>10.2f}{:>10.2f} mm\n{:<29}{:>10.2f}{:>10.2f} mm\n"
+      "{:<29}{:>10.2f}{:>10.2f} mm\n{:<29}{:>10.3f}{:>10.3f}\n"
+      "frames without contact       {} (largest increase with the network {:+.3f} mm)\n",
+      "", "linear", "deformer", "vertex error, mean", linear.mean_error_m * 1e3,
+      with_deformer.mean_error_m * 1e3, "vertex error, 95th pct", linear.p95_error_m * 1e3,
+      with_deformer.p95_error_m * 1e3, "contact region, mean", linear.contact_mean_error_m * 1e3,
+      with_deformer.contact_mean_error_m * 1e3, "contact IoU, mean", linear.mean_contact_iou,
+      with_deformer.mean_contact_iou, num_no_contact_frames, no_contact_max_increase_m * 1e3);
+  return out;
 }
 
 }  // namespace footscan
