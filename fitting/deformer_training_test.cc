@@ -1,0 +1,265 @@
+#include "fitting/deformer_training.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+
+#include "core/error.h"
+#include "fitting/deformer_internal.h"
+#include "fitting/deformer_synthetic.h"
+#include "fitting/npz.h"
+
+namespace footscan {
+namespace {
+
+// A small layout keeps every training run well under a second.
+DeformerLayout SmallLayout() { return DeformerLayout{3, 2, 40}; }
+DeformerArchitecture SmallArchitecture() { return DeformerArchitecture{{64, 32}, 16, {32, 64}, 0.1}; }
+
+DeformerDataset SmallDataset(double noise_m = 0.0, int num_groups = 8) {
+  SyntheticDeformerOptions options;
+  options.layout = SmallLayout();
+  options.num_groups = num_groups;
+  options.samples_per_group = 480 / num_groups;
+  options.noise_m = noise_m;
+  return MakeSyntheticDeformerDataset(options);
+}
+
+DeformerTrainOptions FastOptions() {
+  DeformerTrainOptions options;
+  options.max_epochs = 120;
+  options.batch_size = 32;
+  options.chunk_size = 8;
+  options.learning_rate = 3e-3;
+  options.validation_fraction = 0.25;
+  options.patience = 20;
+  options.threads = 2;
+  return options;
+}
+
+// RMS vertex offset of the targets (the error of predicting no deformation), metres.
+double TargetRms(const DeformerDataset& data, const std::vector<int>& columns) {
+  double sum = 0.0;
+  for (int c : columns) sum += data.targets.col(c).cast<double>().squaredNorm();
+  return std::sqrt(sum / (columns.size() * data.layout.num_vertices));
+}
+
+std::vector<int> ColumnsOfGroups(const DeformerDataset& data,
+                                 const std::vector<std::string>& names, bool inside) {
+  std::vector<int> columns;
+  for (int i = 0; i < data.num_samples(); ++i) {
+    const bool held = std::find(names.begin(), names.end(), data.group_names[data.groups[i]]) !=
+                      names.end();
+    if (held == inside) columns.push_back(i);
+  }
+  return columns;
+}
+
+bool SameWeights(const DeformerNetwork& a, const DeformerNetwork& b) {
+  for (size_t l = 0; l < a.layers().size(); ++l) {
+    if (a.layers()[l].weight != b.layers()[l].weight || a.layers()[l].bias != b.layers()[l].bias) {
+      return false;
+    }
+  }
+  return a.input_shift() == b.input_shift() && a.input_scale() == b.input_scale();
+}
+
+TEST(DeformerTraining, LearnsTheSyntheticDeformationOnHeldOutSequences) {
+  const DeformerDataset data = SmallDataset(0.0, 16);
+  DeformerNetwork net(data.layout, SmallArchitecture(), 1);
+  ProgressReporter progress("train", 120, ProgressReporter::Mode::kNever);
+  const DeformerTrainSummary summary = TrainDeformer(data, FastOptions(), net, &progress);
+  ASSERT_EQ(summary.validation_groups.size(), 4u);  // 4 of 16 equal groups = 25 %
+  const std::vector<int> held = ColumnsOfGroups(data, summary.validation_groups, true);
+  EXPECT_EQ(summary.validation_samples, 120);
+  EXPECT_EQ(summary.train_samples, 360);
+  EXPECT_EQ(static_cast<int>(held.size()), summary.validation_samples);
+  EXPECT_EQ(progress.done(), static_cast<size_t>(summary.epochs_run));
+  EXPECT_EQ(summary.validation_rms_m.size(), static_cast<size_t>(summary.epochs_run));
+  // The restored weights are those of the best epoch.
+  const double validation_rms = DeformerRms(net, data, held);
+  EXPECT_NEAR(validation_rms, summary.best_validation_rms_m, 1e-3 * validation_rms);
+  EXPECT_NEAR(summary.validation_rms_m[summary.best_epoch], summary.best_validation_rms_m, 1e-12);
+  const double baseline = TargetRms(data, held);
+  EXPECT_GT(baseline, 1.5e-3);  // about 2 mm of deformation to learn
+  // Measured: 0.17 mm validation RMS on the 4 unseen sequences (8 % of the baseline), 0.13 mm
+  // on the training ones; the held-out error is mostly the betas of unseen subjects (only 12
+  // beta pairs to learn their effect from).
+  EXPECT_LT(validation_rms, 0.25e-3);
+  EXPECT_LT(summary.train_rms_m[summary.best_epoch], 0.2e-3);
+  const nlohmann::json json = summary.ToJson();
+  EXPECT_EQ(json["epochs_run"], summary.epochs_run);
+  EXPECT_EQ(json["validation_groups"].size(), 4u);
+}
+
+TEST(DeformerTraining, BitReproducibleForASeedAndIndependentOfThreads) {
+  const DeformerDataset data = SmallDataset();
+  DeformerTrainOptions options = FastOptions();
+  options.max_epochs = 8;
+  DeformerNetwork a(data.layout, SmallArchitecture(), 3), b(data.layout, SmallArchitecture(), 3);
+  DeformerNetwork c(data.layout, SmallArchitecture(), 3), d(data.layout, SmallArchitecture(), 3);
+  const DeformerTrainSummary sa = TrainDeformer(data, options, a);
+  const DeformerTrainSummary sb = TrainDeformer(data, options, b);
+  options.threads = 1;
+  const DeformerTrainSummary sc = TrainDeformer(data, options, c);
+  EXPECT_TRUE(SameWeights(a, b));
+  EXPECT_EQ(sa.train_rms_m, sb.train_rms_m);
+  EXPECT_EQ(sa.validation_rms_m, sb.validation_rms_m);
+  EXPECT_TRUE(SameWeights(a, c));  // fixed chunks, ordered reduction
+  EXPECT_EQ(sa.validation_rms_m, sc.validation_rms_m);
+  options.seed = 4;
+  TrainDeformer(data, options, d);
+  EXPECT_FALSE(SameWeights(a, d));
+}
+
+TEST(DeformerTraining, StopsEarlyOnNoiseAndRestoresTheBestEpoch) {
+  // Targets that are pure noise: the validation loss cannot improve for long.
+  SyntheticDeformerOptions synthetic;
+  synthetic.layout = SmallLayout();
+  synthetic.max_offset_m = 1e-9;
+  synthetic.noise_m = 2e-3;
+  const DeformerDataset data = MakeSyntheticDeformerDataset(synthetic);
+  DeformerTrainOptions options = FastOptions();
+  options.patience = 4;
+  DeformerNetwork net(data.layout, SmallArchitecture(), 2);
+  const DeformerTrainSummary summary = TrainDeformer(data, options, net);
+  EXPECT_TRUE(summary.stopped_early);
+  EXPECT_LT(summary.epochs_run, options.max_epochs);
+  EXPECT_EQ(summary.best_epoch, summary.epochs_run - 1 - options.patience);
+  const std::vector<int> held = ColumnsOfGroups(data, summary.validation_groups, true);
+  EXPECT_NEAR(DeformerRms(net, data, held), summary.best_validation_rms_m,
+              1e-3 * summary.best_validation_rms_m);
+  // Noise of 2 mm per coordinate: no network does much better than sqrt(3) x 2 mm per vertex.
+  EXPECT_GT(summary.best_validation_rms_m, 3.0e-3);
+}
+
+TEST(DeformerTraining, MaskedOutVerticesAreIgnoredAndNeverMoved) {
+  DeformerDataset data = SmallDataset(0.0, 16);
+  data.targets.bottomRows(30).setConstant(0.5f);  // garbage on the last 10 (stub) vertices
+  DeformerNetwork net(data.layout, SmallArchitecture(), 5);
+  Eigen::VectorXf mask = Eigen::VectorXf::Ones(40);
+  mask.tail(10).setZero();
+  net.set_mask(mask);
+  DeformerTrainOptions options = FastOptions();
+  options.max_epochs = 60;
+  const DeformerTrainSummary summary = TrainDeformer(data, options, net);
+  // Measured 0.2 mm: the 0.5 m garbage on the stub did not count.
+  EXPECT_LT(summary.best_validation_rms_m, 0.3e-3);
+  Eigen::MatrixXf offsets(120, data.num_samples());
+  DeformerWorkspace workspace;
+  net.Predict(data.inputs, offsets, workspace);
+  EXPECT_EQ(offsets.bottomRows(30).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_GT(offsets.topRows(90).cwiseAbs().maxCoeff(), 1e-3f);
+}
+
+TEST(DeformerTraining, RefusesBadOptionsAndMismatchedInput) {
+  const DeformerDataset data = SmallDataset();
+  DeformerTrainOptions options = FastOptions();
+  options.batch_size = 0;
+  DeformerNetwork net(data.layout, SmallArchitecture(), 1);
+  try {
+    TrainDeformer(data, options, net);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "DeformerTrainOptions::batch_size = 0: must be in [1, 1000000]");
+  }
+  DeformerNetwork other(DeformerLayout{}, SmallArchitecture(), 1);
+  EXPECT_THROW(TrainDeformer(data, FastOptions(), other), InvalidArgument);
+  DeformerDataset one_group = data;
+  std::fill(one_group.groups.begin(), one_group.groups.end(), 0);
+  try {
+    TrainDeformer(one_group, FastOptions(), net);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 2"), std::string::npos) << e.what();
+  }
+  DeformerDataset broken = data;
+  broken.groups[3] = 8;
+  EXPECT_THROW(TrainDeformer(broken, FastOptions(), net), InvalidArgument);
+}
+
+class DeformerDatasetFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::path(FOOTSCAN_BINARY_DIR) / "test_tmp" / "deformer_training_test";
+    std::filesystem::create_directories(dir_);
+  }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+
+  void Rewrite(const std::string& from, const std::string& to, const std::string& key,
+               const std::function<void(NpyArray&)>& edit) {
+    const NpzReader reader(from);
+    NpzWriter writer;
+    for (const std::string& k : reader.keys()) {
+      NpyArray array = reader.Read(k);
+      if (k == key) edit(array);
+      if (!array.shape.empty() || k != key) writer.Add(k, array);
+    }
+    writer.Write(to);
+  }
+
+  void ExpectParseError(const std::string& path, const std::string& key,
+                        const std::string& expectation) {
+    try {
+      ReadDeformerDataset(path);
+      ADD_FAILURE() << "no error for " << key;
+    } catch (const ParseError& e) {
+      EXPECT_EQ(e.file(), path);
+      EXPECT_EQ(e.field(), key) << e.what();
+      EXPECT_NE(std::string(e.what()).find(expectation), std::string::npos) << e.what();
+    }
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(DeformerDatasetFileTest, RoundTripIsExact) {
+  const DeformerDataset data = SmallDataset(1e-4);
+  WriteDeformerDataset(Path("data.npz"), data);
+  const DeformerDataset read = ReadDeformerDataset(Path("data.npz"));
+  EXPECT_EQ(read.layout, data.layout);
+  EXPECT_EQ(read.inputs, data.inputs);
+  EXPECT_EQ(read.targets, data.targets);
+  EXPECT_EQ(read.groups, data.groups);
+  EXPECT_EQ(read.group_names, data.group_names);
+  EXPECT_EQ(read.group_names[3], "synthetic-3/rocking");
+}
+
+TEST_F(DeformerDatasetFileTest, CorruptFilesGiveParseErrorsNamingTheKey) {
+  const DeformerDataset data = SmallDataset();
+  const std::string good = Path("good.npz"), bad = Path("bad.npz");
+  WriteDeformerDataset(good, data);
+  Rewrite(good, bad, "targets", [](NpyArray& a) { a.shape.clear(); });  // drops the key
+  ExpectParseError(bad, "targets", "missing key");
+  Rewrite(good, bad, "inputs", [](NpyArray& a) { a.shape = {a.shape[1], a.shape[0]}; });
+  ExpectParseError(bad, "inputs", "shape (54, 480), expected (480, 54)");
+  Rewrite(good, bad, "groups", [](NpyArray& a) {
+    const int32_t nine = 9;
+    std::memcpy(a.data.data() + 4 * 17, &nine, 4);
+  });
+  ExpectParseError(bad, "groups", "element 17 is 9, expected a group id in [0, 8)");
+  Rewrite(good, bad, "num_groups", [](NpyArray& a) {
+    const int32_t seven = 7;
+    std::memcpy(a.data.data(), &seven, 4);
+  });
+  ExpectParseError(bad, "group_names", "8 newline-separated names, expected num_groups = 7");
+  Rewrite(good, bad, "layout", [](NpyArray& a) {
+    const int32_t fifty = 50;
+    std::memcpy(a.data.data() + 8, &fifty, 4);
+  });
+  ExpectParseError(bad, "inputs", "expected (480, 64)");
+  Rewrite(good, bad, "targets", [](NpyArray& a) {
+    const float nan = std::nanf("");
+    std::memcpy(a.data.data() + 40, &nan, 4);
+  });
+  ExpectParseError(bad, "targets", "element 10 is nan");
+  Rewrite(good, bad, "format", [](NpyArray& a) { a = deformer_internal::StringArray("x"); });
+  ExpectParseError(bad, "format", "expected \"footscan-deformer-dataset\"");
+}
+
+}  // namespace
+}  // namespace footscan
