@@ -47,6 +47,10 @@ void ByPulse(const std::vector<std::vector<RecordMeta>>& frames, AssemblyResult&
         set.time_ns = meta.host_timestamp_ns;
         set.frames.assign(n, kMissingFrame);
       }
+      if (meta.status != FrameStatus::kComplete) {
+        ++result.incomplete_frames;  // the pulse has a frameset, without this view
+        continue;
+      }
       if (set.frames[slot] != kMissingFrame) {
         ++result.duplicate_frames;
         continue;
@@ -72,6 +76,10 @@ void ByTimestamp(const std::vector<std::vector<RecordMeta>>& frames, double tole
   std::vector<Item> items;
   for (size_t slot = 0; slot < frames.size(); ++slot) {
     for (size_t i = 0; i < frames[slot].size(); ++i) {
+      if (frames[slot][i].frame.status != FrameStatus::kComplete) {
+        ++result.incomplete_frames;
+        continue;
+      }
       items.push_back({GroupingTimeNs(frames[slot][i].frame), slot, i});
     }
   }

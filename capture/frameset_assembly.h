@@ -1,7 +1,9 @@
 // Frameset assembly: groups the frames of all cameras into synchronized sets, one frame per
 // camera, by trigger pulse id when every frame carries one, else by timestamp within a
 // tolerance. The recorder (at the end of a recording), recovery and the reader's fallback
-// all use this one function, so a recovered session groups exactly as a finalized one.
+// all use this one function, so a recovered session groups exactly as a finalized one. A frame
+// whose status is not complete (missing packets, timeout...) is never part of a frameset: its
+// slot stays missing, so a frameset with a corrupt view is not counted complete.
 #pragma once
 
 #include <cstdint>
@@ -39,6 +41,8 @@ struct AssemblyResult {
   uint64_t duplicate_frames = 0;         // a second frame of one camera for the same pulse
   uint64_t missing_pulses = 0;           // pulse ids in the range with no frame at all
   uint64_t unassigned_frames = 0;        // pulse mode: frames without a pulse id
+  uint64_t incomplete_frames = 0;        // recorded with status != complete (lost packets...):
+                                         // kept in the segments, flagged, in no frameset
 };
 
 // `frames[slot]` are the frames of camera slot `slot` in recording order.

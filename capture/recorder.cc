@@ -179,6 +179,13 @@ void Recorder::AcquireLoop(Stream& s) {
       continue;
     }
     s.received.fetch_add(1);
+    // A frame whose pixels are not whole (lost packets, timeout) is counted and not stored: its
+    // record would be no good to anyone (and Aravis reports fewer bytes than its rows span, a
+    // record the reader rejects). Its pulse's frameset lacks this camera, like a lost frame.
+    if (frame->metadata().status != FrameStatus::kComplete) {
+      s.incomplete.fetch_add(1);
+      continue;
+    }
     // The disk is behind: drop rather than stall the camera, whole framesets where the frame
     // has a pulse id (frameset_admission.h).
     const pulse_id_t pulse = frame->metadata().pulse_id;
@@ -208,7 +215,6 @@ void Recorder::AcquireLoop(Stream& s) {
     }
     std::memcpy(s.buffers[*slot].payload(), frame->data(), metadata.bytes_used);
     s.metas[*slot] = RecordMeta{metadata, 0};
-    if (metadata.status != FrameStatus::kComplete) s.incomplete.fetch_add(1);
     frame->Release();  // the driver's buffer goes back before the disk sees the frame
     {
       std::lock_guard<std::mutex> lock(s.mutex);
@@ -290,6 +296,8 @@ std::string Recorder::CheckStop(double elapsed_s) const {
     return "stop_requested";
   }
   if (disk_full_.load()) return "disk_full";
+  // A trigger that is gone fires no more pulses: every camera would wait for ever.
+  if (trigger_ && trigger_->state() == TriggerState::kDisconnected) return "trigger_lost";
   bool any_alive = false;
   bool all_counted = config_.frame_count > 0;
   for (const auto& s : streams_) {
@@ -344,9 +352,11 @@ Expected<RecorderSummary> Recorder::Run() {
   for (auto& s : streams_) {
     s->acquire_thread = std::thread([this, stream = s.get()] { AcquireLoop(*stream); });
   }
+  std::string trigger_error;
   if (trigger_) {
     if (Status s = trigger_->Start(); !s.ok()) {
-      FOOTSCAN_LOG_ERROR("capture", "trigger {} did not start: {}", config_.trigger_uri, s.ToString());
+      trigger_error = "trigger " + config_.trigger_uri + " did not start: " + s.ToString();
+      FOOTSCAN_LOG_ERROR("capture", "{}", trigger_error);
       RequestStop();
     }
   }
@@ -364,7 +374,15 @@ Expected<RecorderSummary> Recorder::Run() {
       last_status = elapsed;
     }
   }
-  if (trigger_) (void)trigger_->Stop();
+  if (trigger_ && trigger_error.empty()) {
+    // A box that stopped answering (or is gone) fails here: say so, the session stays valid.
+    if (Status s = trigger_->Stop(); !s.ok()) {
+      trigger_error = fmt::format("trigger {} {}: {}", config_.trigger_uri,
+                                  reason == "trigger_lost" ? "lost mid-recording" : "did not stop",
+                                  s.ToString());
+      FOOTSCAN_LOG_ERROR("capture", "{}", trigger_error);
+    }
+  }
   // Frames exposed by the last pulses are still on their way: give them two frame periods.
   if (reason == "duration" || reason == "stop_requested") {
     std::this_thread::sleep_for(std::chrono::duration<double>(2.0 / config_.frame_rate_hz));
@@ -385,6 +403,7 @@ Expected<RecorderSummary> Recorder::Run() {
   RecorderSummary summary;
   summary.folder = config_.output.string();
   summary.stop_reason = reason;
+  summary.trigger_error = trigger_error;
   summary.duration_s = elapsed;
   summary.cpu_s = cpu_s;
   summary.refused_framesets = admission_->framesets_refused();
@@ -445,6 +464,7 @@ std::string RecorderSummary::BriefReport() const {
                           c.name, c.frames, c.queue_drops, c.camera_drops, c.incomplete,
                           c.error.empty() ? "" : "  ERROR: " + c.error);
   }
+  if (!trigger_error.empty()) report += "  ERROR: " + trigger_error + "\n";
   return report;
 }
 
@@ -459,7 +479,7 @@ nlohmann::json RecorderSummary::ToJson() const {
   return {{"folder", folder}, {"stop_reason", stop_reason}, {"duration_s", duration_s},
           {"bytes_written", bytes_written}, {"framesets", framesets},
           {"complete_framesets", complete_framesets}, {"refused_framesets", refused_framesets},
-          {"missing_pulses", missing_pulses},
+          {"missing_pulses", missing_pulses}, {"trigger_error", trigger_error},
           {"cpu_s", cpu_s}, {"cameras", cams}};
 }
 

@@ -56,14 +56,17 @@ struct RecorderCameraSummary {
   uint64_t queue_drops = 0;      // dropped by the recorder (no free buffer), all reasons
   uint64_t frameset_drops = 0;   // of queue_drops: frames of framesets refused as a whole
   uint64_t camera_drops = 0;     // lost before delivery (CameraStatistics::frames_dropped)
-  uint64_t incomplete = 0;       // recorded with status != complete
+  uint64_t incomplete = 0;       // delivered with status != complete (lost packets...):
+                                 // counted, not stored
   std::string error;             // why it stopped early, if it did
 };
 
 struct RecorderSummary {
   std::string folder;
   std::string stop_reason;  // "duration", "frame_count", "stop_requested", "disk_full",
-                            // "all_cameras_lost"
+                            // "all_cameras_lost", "trigger_lost" (the trigger disconnected)
+  std::string trigger_error;  // the trigger failed to start or stop (e.g. a box that stopped
+                              // answering), or was lost; empty if it did not
   double duration_s = 0.0;
   uint64_t bytes_written = 0;
   uint64_t framesets = 0;
