@@ -154,5 +154,80 @@ TEST(FitFrame, ModelOfAnotherPartIsRejected) {
   EXPECT_THROW(FootFitter(DefaultRightFootModel(), bad), InvalidArgument);
 }
 
+// A network whose output is a fixed offset field (zero weights, the field in the last bias, in
+// millimetres): the deformer stage's inputs and plumbing without training.
+std::shared_ptr<const DeformerNetwork> ConstantNetwork(const SuprModel& model,
+                                                       const VertexMatrix& offsets_m) {
+  DeformerLayout layout;
+  layout.num_joints = model.num_joints();
+  layout.num_vertices = model.num_vertices();
+  DeformerArchitecture architecture;
+  architecture.encoder_widths = {8};
+  architecture.decoder_widths = {8};
+  auto network = std::make_shared<DeformerNetwork>(layout, architecture, 1);
+  for (DeformerLayer& layer : network->layers()) {
+    layer.weight.setZero();
+    layer.bias.setZero();
+  }
+  for (int v = 0; v < offsets_m.rows(); ++v) {
+    for (int c = 0; c < 3; ++c) {
+      network->layers().back().bias[3 * v + c] =
+          static_cast<float>(offsets_m(v, c) / network->output_scale_m());
+    }
+  }
+  return network;
+}
+
+// With a network that predicts nothing the deformer stage reproduces the linear fit; with a
+// field of 2 mm downwards (rest frame -y) under the heel it keeps the linear fit in `linear`,
+// moves the sole vertices and still explains the scan.
+TEST(FitFrame, DeformerStageRefitsWithTheNetworkOffsets) {
+  const Case c = MakeCase(FootSide::kRight, 3, MotionType::kRocking, 0.4);
+  FitOptions options = AllShapes();
+  const VertexMatrix zero = VertexMatrix::Zero(c.model->num_vertices(), 3);
+  const FootFitter linear_fitter(c.model, options);
+  const FootFitter zero_fitter(c.model, options, {ConstantNetwork(*c.model, zero), false});
+  const PreparedScan scan = PrepareScan(c.data.scan.vertices, c.data.scan.faces, options);
+  const FrameFit linear = linear_fitter.Fit(scan, linear_fitter.Initialize(scan));
+  const FrameFit same = zero_fitter.FitDeformer(scan, linear);
+  ASSERT_TRUE(same.linear);
+  EXPECT_LT((same.linear->surface_vertices - linear.surface_vertices).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((same.surface_vertices - linear.surface_vertices).rowwise().norm().maxCoeff(), 2e-4);
+  EXPECT_EQ(same.rest_offsets.rows(), c.model->num_vertices());
+  EXPECT_EQ(same.rest_offsets.cwiseAbs().maxCoeff(), 0.0);
+
+  VertexMatrix field = zero;
+  for (int v = 0; v < field.rows(); ++v) field(v, 1) = -0.002 * (c.model->v_template(v, 1) < -0.05);
+  const FootFitter fitter(c.model, options, {ConstantNetwork(*c.model, field), false});
+  const FrameFit deformed = fitter.FitDeformer(scan, linear);
+  EXPECT_LT((deformed.rest_offsets - field).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_GT(deformed.residuals.inlier_fraction, 0.9);
+  // Mirrored (a left fitter): x of the offsets flips.
+  field.col(0).setConstant(0.001);
+  const VertexMatrix mirrored =
+      PredictRestOffsets({ConstantNetwork(*c.model, field), true}, linear.params, linear.contact);
+  EXPECT_LT((mirrored.col(0) + field.col(0)).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((mirrored.col(1) - field.col(1)).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+// A network of another model (wrong vertex or joint count) is refused with both counts named.
+TEST(FitFrame, DeformerOfAnotherModelIsRejected) {
+  const auto model = DefaultRightFootModel();
+  DeformerLayout layout;
+  layout.num_vertices = 200;
+  const auto network = std::make_shared<const DeformerNetwork>(layout, DeformerArchitecture{}, 1);
+  try {
+    FootFitter fitter(model, FitOptions{}, {network, false});
+    FAIL() << "a 200-vertex network was accepted for a 266-vertex model";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("200"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("266"), std::string::npos) << e.what();
+  }
+  layout.num_vertices = 266;
+  layout.num_joints = 16;
+  const auto joints = std::make_shared<const DeformerNetwork>(layout, DeformerArchitecture{}, 1);
+  EXPECT_THROW(FootFitter(model, FitOptions{}, {joints, false}), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace footscan

@@ -134,6 +134,25 @@ TEST(FitSequence, RecordsAreReadBackAndBadRecordsNamed) {
   EXPECT_DOUBLE_EQ(back.params.betas[0], 1.5);
   EXPECT_EQ(back.contact, record.contact);
   EXPECT_DOUBLE_EQ(back.residuals.scan_to_model_rms_m, 0.0004);
+  EXPECT_FALSE(back.linear.has_value());
+  // A deformer record keeps its linear-only fit.
+  record.linear = LinearFitRecord{record.params, {0, 0, 1}, record.residuals};
+  record.linear->params.pose[4] = 0.2;
+  record.linear->residuals.scan_to_model_rms_m = 0.0007;
+  record.mean_rest_offset_m = 0.0005;
+  record.max_rest_offset_m = 0.004;
+  const FrameFitRecord deformer = FrameFitRecord::FromJson(record.ToJson(), "x.json");
+  ASSERT_TRUE(deformer.linear.has_value());
+  EXPECT_DOUBLE_EQ(deformer.linear->params.pose[4], 0.2);
+  EXPECT_EQ(deformer.linear->contact, (std::vector<uint8_t>{0, 0, 1}));
+  EXPECT_DOUBLE_EQ(deformer.linear->residuals.scan_to_model_rms_m, 0.0007);
+  EXPECT_DOUBLE_EQ(deformer.max_rest_offset_m, 0.004);
+  // Version 1 records (before the deformer stage) still read.
+  nlohmann::json v1 = record.ToJson();
+  v1["version"] = 1;
+  v1.erase("linear");
+  v1.erase("deformer");
+  EXPECT_FALSE(FrameFitRecord::FromJson(v1, "x.json").linear.has_value());
   nlohmann::json bad = record.ToJson();
   bad["version"] = 7;
   try {
