@@ -1,8 +1,11 @@
 // `footscan calibrate` and `footscan eval calib`:
-//   footscan calibrate SESSION --board FILE [--rig PRIOR] -o rig.json
+//   footscan calibrate SESSION [--board FILE] [--rig PRIOR] [--world-frame N] -o rig.json
 //       calibrates the cameras of a recorded session (every frameset one board pose; camera
 //       ids and names from the session; roles, plate and nominal intrinsics from PRIOR or the
-//       session's rig.json). Writes the report folder (--report, default <output stem>_report).
+//       session's rig.json; the board from FILE or the session's boards.json). Writes the
+//       report folder (--report, default <output stem>_report). Detections are cached per
+//       frameset in <report>/detections as they are made: a run killed part way and started
+//       again resumes there and writes the same rig.
 //   footscan calibrate --images SRC... --board FILE [--board-id ID] -o rig.json
 //       calibrates cameras from plain image folders (each SRC is one camera: a directory or a
 //       pattern like DIR/left*.jpg; images of one frame share the part matched by '*'); the
@@ -43,7 +46,12 @@ struct CalibrateArguments {
   std::string output;
   std::string name = "calibrated";
   std::string report;  // report folder; empty: <output stem>_report beside the output
+  int world_frame = 0;  // frameset of the board lying on the glass on the marks
 };
+
+// The session's own board file (written by `footscan sim record`, or put there by the
+// operator): SESSION/boards.json.
+constexpr const char* kSessionBoardFile = "boards.json";
 
 std::filesystem::path ReportFolder(const CalibrateArguments& args) {
   if (!args.report.empty()) return args.report;
@@ -63,8 +71,23 @@ std::filesystem::path WriteOutputs(const CalibrateArguments& args, const Calibra
 }
 
 BoardDefinition LoadChosenBoard(const CalibrateArguments& args) {
-  const std::vector<BoardDefinition> boards = LoadBoardFile(args.board_file);
-  return args.board_id.empty() ? boards.front() : LoadBoard(args.board_file, args.board_id);
+  std::filesystem::path file = args.board_file;
+  if (file.empty() && !args.session.empty()) file = std::filesystem::path(args.session) / kSessionBoardFile;
+  if (file.empty() || !std::filesystem::exists(file)) {
+    throw InvalidArgument(fmt::format(
+        "footscan calibrate: no board file{}; pass --board FILE (docs/formats.md, board files)",
+        args.session.empty() ? "" : fmt::format(" (the session has no {})", file.string())));
+  }
+  const std::vector<BoardDefinition> boards = LoadBoardFile(file);
+  return args.board_id.empty() ? boards.front() : LoadBoard(file, args.board_id);
+}
+
+// Removes the detection cache (and the report folder if nothing else is in it): used when
+// no frame shows the board, so that a failed run leaves nothing behind.
+void RemoveDetectionCache(const std::filesystem::path& report, const std::filesystem::path& cache) {
+  std::error_code error;
+  std::filesystem::remove_all(cache, error);
+  if (std::filesystem::is_empty(report, error)) std::filesystem::remove(report, error);
 }
 
 void RunCalibrateImages(const CalibrateArguments& args, const GlobalOptions& global) {
@@ -111,12 +134,20 @@ void RunCalibrateSession(const CalibrateArguments& args, const GlobalOptions& gl
     if (!reader) throw NotFound(fmt::format("{}: {}", args.session, reader.status().ToString()));
     return reader->num_framesets();
   }();
+  const std::filesystem::path report_folder = ReportFolder(args);
+  const std::filesystem::path cache = report_folder / "detections";
   SessionDetections detections = [&] {
     ProgressReporter progress("detect", num_framesets, mode);
-    return DetectInSession(args.session, board, prior, DetectOptions{}, &progress);
+    try {
+      return DetectInSession(args.session, board, prior, DetectOptions{}, &progress, cache);
+    } catch (const NotFound&) {
+      RemoveDetectionCache(report_folder, cache);
+      throw;
+    }
   }();
   CalibrateOptions options;
   options.world = SessionWorldFrame(detections.data);
+  options.world_frame_index = args.world_frame;
   options.bundle.num_threads = global.threads;
   CalibrationResult result = [&] {
     ProgressReporter progress("calibrate", detections.data.cameras.size() + 1, mode);
@@ -133,12 +164,16 @@ void RunCalibrateSession(const CalibrateArguments& args, const GlobalOptions& gl
     json["report"] = report.string();
     json["num_images"] = detections.num_images;
     json["num_dropped"] = detections.num_dropped;
+    json["board"] = board.id;
+    json["detection_cache"] = cache.string();
+    json["num_cached_framesets"] = detections.num_cached_framesets;
     json["rejected"] = detections.rejected;
     std::cout << json.dump(2) << "\n";
   } else {
     std::cout << CalibrationSummaryText(result);
     std::cout << "session " << args.session << ": " << detections.num_images << " frames ("
-              << detections.num_dropped << " dropped), wrote " << args.output << ", report in "
+              << detections.num_dropped << " dropped; " << detections.num_cached_framesets
+              << " framesets from the detection cache), wrote " << args.output << ", report in "
               << report.string() << "\n";
   }
 }
@@ -157,11 +192,16 @@ void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
                         "Rig prior for a session (roles, plate, nominal intrinsics); "
                         "default: the session's rig.json if it has one")
       ->excludes(images);
-  calibrate->add_option("--board", args->board_file, "Board file (docs/formats.md)")
-      ->required();
+  calibrate->add_option("--board", args->board_file,
+                        "Board file (docs/formats.md); default for a session: SESSION/boards.json");
   calibrate->add_option("--board-id", args->board_id, "Board id in the file (default: first)");
   calibrate->add_option("-o,--output", args->output, "Rig file to write (JSON)")->required();
   calibrate->add_option("--name", args->name, "Rig name");
+  calibrate->add_option("--world-frame", args->world_frame,
+                        "Session frameset showing the board lying on the glass on the marks "
+                        "(centred, yaw 0): it defines the world frame")
+      ->check(CLI::NonNegativeNumber)
+      ->excludes(images);
   calibrate->add_option("--report", args->report,
                         "Report folder (pictures, report.md, report.html, OpenCV/COLMAP exports); "
                         "default: <output stem>_report beside the output");

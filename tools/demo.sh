@@ -1,145 +1,140 @@
 #!/usr/bin/env bash
-# The main job on the simulated rig, as far as the pipeline exists today (README, `make demo`).
-# Builds the project's own SUPR-Foot-structured model, poses, exports and measures it, checks
-# the default lab rig and projects the sole through the glass, lists the cameras of every
-# backend, records a short synchronized session from 12 sim cameras, verifies and exports it,
-# and renders a frameset of the simulated lab rig (foot pressed onto the glass) with its truth.
-# Every step must succeed; the script exits non-zero at the first that does not.
+# The whole mission on the simulated lab rig (README, `make demo`):
+#   1. record a calibration session (12 cameras, 1280 x 1024: a double-sided ChArUco board held
+#      in the volume, under the glass, and lying on the glass), calibrate it, evaluate the rig;
+#   2. record foot sessions of two subjects (a right foot rocking, a left foot curling its
+#      toes; other seeds), reconstruct every frameset with the CALIBRATED rig, evaluate;
+#   3. label contact and fit SUPR-Foot to every frame, evaluate;
+#   4. train the deformation network on the first subject's fits and fit the second subject
+#      with it, evaluate with and without it (when `footscan train-deformer` is built);
+#   5. write out/demo/summary.json and print a table of the figures against the targets
+#      (tools/demo/targets.json). Exits non-zero when a step fails or a figure misses its gate.
+#
 #   tools/demo.sh [BUILD_DIR] [OUT_DIR]
+# Sizes (environment): DEMO_CALIB_POSES (moving board poses, default 48), DEMO_FRAMES
+# (framesets per subject, default 5), DEMO_SAMPLES (samples per pixel axis, default 2).
 set -euo pipefail
 build_dir="${1:-build/release}"
 out="${2:-out/demo}"
+calib_poses="${DEMO_CALIB_POSES:-48}"
+frames="${DEMO_FRAMES:-5}"
+samples="${DEMO_SAMPLES:-2}"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 footscan="$build_dir/bin/footscan"
 [[ -x "$footscan" ]] || { echo "demo: $footscan not built (run make build)" >&2; exit 1; }
 rm -rf "$out"
-mkdir -p "$out"
+mkdir -p "$out/subjects"
 log="$out/demo.log"
+timings="$out/timings.tsv"
 : > "$log"
+: > "$timings"
+demo_start=$(date +%s)
 
 step() {  # step NAME COMMAND...: runs the command, logs its output, stops the demo on failure
   local name="$1"; shift
   local start end
   start=$(date +%s%N)
+  echo "== $name: $*" >> "$log"
   if ! "$@" >> "$log" 2>&1; then
     echo "demo: step '$name' failed; see $log" >&2
     tail -n 20 "$log" >&2
     exit 1
   fi
   end=$(date +%s%N)
-  printf '  %-40s %7.2f s\n' "$name" "$(( (end - start) / 1000000 ))e-3"
+  printf '%s\t%s\n' "$name" "$(( (end - start) / 1000000 ))e-3" >> "$timings"
+  printf '  %-52s %7.1f s\n' "$name" "$(( (end - start) / 1000000 ))e-3"
 }
 
-json() {  # json FILE EXPR: one value from a JSON file (python3 is a dependency of the tests)
-  python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$1" "$2"
+to_file() {  # to_file FILE COMMAND...: the command's stdout into FILE (for --json summaries)
+  local file="$1"; shift
+  "$@" > "$file"
 }
 
-echo "footscan demo -> $out"
-# The build makes the models (build/<tree>/models/); the demo builds its own copy to show the
-# command and checks the two are byte-identical (the builder is deterministic).
-step "model build (right foot)"   "$footscan" model build -o "$out/model/foot-right.npz"
-step "model build (left foot)"    "$footscan" model build --side left -o "$out/model/foot-left.npz"
-step "model is deterministic"     cmp "$out/model/foot-right.npz" "$build_dir/models/footscan-foot-right.npz"
-"$footscan" model info "$out/model/foot-right.npz" --json > "$out/model/info.json"
-step "model export (5 shapes, 5 poses)" "$footscan" model export "$out/model/foot-right.npz" \
-    -o "$out/model/meshes" --subdivide 2 --frame world
-step "model pose (mean foot, world)" "$footscan" model pose "$out/model/foot-right.npz" \
-    -o "$out/model/mean-foot.ply" --subdivide 2 --frame world
-"$footscan" measure "$out/model/mean-foot.ply" --json > "$out/model/measurements.json"
+has_command() {  # has_command WORDS...: whether `footscan WORDS --help` works in this build
+  "$footscan" "$@" --help > /dev/null 2>&1
+}
 
-step "rig check (lab rig)"        "$footscan" rig check tests/data/rigs/lab.json
-"$footscan" rig project tests/data/rigs/lab.json --camera 8 0.06 0.0 0.0 --json \
-    > "$out/sole-through-glass.json"
-"$footscan" devices --sim 12 --no-aravis --json > "$out/devices.json"
+echo "footscan demo -> $out (calibration: $calib_poses moving poses; $frames framesets per subject)"
 
-python3 - "$out" <<'PY'
-import json, os, sys
-out = sys.argv[1]
-cams = [{"name": f"cam{i:02d}", "uri": f"sim:cam{i:02d}", "role": "above" if i < 8 else "below",
-         "id": i, "pixel_format": "Mono8", "roi": [0, 0, 1280, 1024], "exposure_s": 0.002}
-        for i in range(12)]
-config = {"version": 1, "output": "session", "rig": os.path.abspath("tests/data/rigs/lab.json"),
-          "frame_rate_hz": 30, "frame_count": 30, "trigger": {"uri": "software:"},
-          "cameras": cams}
-json.dump(config, open(f"{out}/capture.json", "w"), indent=2)
-PY
-step "capture (12 sim cameras, 30 framesets)" "$footscan" capture "$out/capture.json" --json --quiet
-"$footscan" session info "$out/session" --json > "$out/session-info.json"
-step "session verify"             "$footscan" session verify "$out/session"
-step "session export (COLMAP folder)" "$footscan" session export "$out/session" \
-    -o "$out/export" --frameset 0 --colmap
+# --- 0. The foot model and the rig ------------------------------------------------------------
+step "model build (right and left foot)" bash -c "'$footscan' model build -o '$out/model/foot-right.npz' && \
+    '$footscan' model build --side left -o '$out/model/foot-left.npz'"
+step "model is deterministic" cmp "$out/model/foot-right.npz" "$build_dir/models/footscan-foot-right.npz"
+step "rig check (lab rig)" "$footscan" rig check tests/data/rigs/lab.json
 
-step "sim render (lab rig, rocking foot)" bash -c \
-    "'$footscan' sim render -o '$out/render' --time 0.5 --json > '$out/render-summary.json'"
+# --- 1. Calibration ---------------------------------------------------------------------------
+cat > "$out/calib-scene.json" <<JSON
+{
+  "format": "footscan-sim-scene",
+  "version": 1,
+  "kind": "calibration",
+  "name": "demo-calibration",
+  "render": {"samples_per_axis": $samples, "noise": true, "seed": 5},
+  "calibration": {"moving_poses": $calib_poses, "glass_poses": true, "seed": 3}
+}
+JSON
+step "sim record (calibration session, 12 cameras)" "$footscan" --quiet sim record \
+    "$out/calib-scene.json" -o "$out/calib-session" --no-masks
+step "calibrate (detect, bundle adjustment with refraction)" to_file "$out/calibrate.json" \
+    "$footscan" --json --quiet calibrate "$out/calib-session" -o "$out/calib/rig.json"
+step "eval calib (against the true rig)" to_file "$out/eval-calib.json" \
+    "$footscan" --json eval calib "$out/calib/rig.json" --truth "$out/calib-session/truth/rig.json"
+rig="$out/calib/rig.json"
 
-# The simulated pipeline on a short rocking sequence: record through the sim cameras and the
-# recorder, reconstruct every frameset, fit the foot model, and evaluate both against the
-# simulator's ground truth. Reconstruction uses the true rig here: calibrating a simulated
-# session in the demo lands with the whole-pipeline issue. More frames: raise "frames".
-cat > "$out/foot-scene.json" <<'JSON'
+# --- 2./3. Two subjects: record, reconstruct with the calibrated rig, fit ----------------------
+subject() {  # subject NAME SIDE MOTION SEED START_S
+  local name="$1" side="$2" motion="$3" seed="$4" start="$5"
+  local dir="$out/subjects/$name"
+  mkdir -p "$dir"
+  cat > "$dir/scene.json" <<JSON
 {
   "format": "footscan-sim-scene",
   "version": 1,
   "kind": "foot",
-  "name": "demo-rocking",
-  "render": {"samples_per_axis": 2, "noise": true, "seed": 3},
-  "subject": {"side": "right", "seed": 2, "num_betas": 8},
-  "motion": {"type": "rocking", "seed": 2, "start_s": 0.25, "frames": 2}
+  "name": "demo-$name",
+  "render": {"samples_per_axis": $samples, "noise": true, "seed": $seed},
+  "subject": {"side": "$side", "seed": $seed, "num_betas": 8},
+  "motion": {"type": "$motion", "seed": $seed, "start_s": $start, "frames": $frames}
 }
 JSON
-rm -rf "$out/foot-session" "$out/recon" "$out/fit"
-step "sim record (lab rig, 2 rocking framesets)" "$footscan" sim record "$out/foot-scene.json" \
-    -o "$out/foot-session" --quiet
-step "reconstruct (2 framesets)" "$footscan" reconstruct "$out/foot-session" \
-    --calib "$out/foot-session/truth/rig.json" -o "$out/recon" --quiet
-step "eval recon" bash -c "'$footscan' eval recon '$out/recon' --truth '$out/foot-session/truth' \
-    --json > '$out/eval-recon.json'"
-step "fit (SUPR-Foot model, 2 frames)" "$footscan" fit "$out/foot-session" --recon "$out/recon" \
-    -o "$out/fit" --quiet
-step "eval fit" bash -c "'$footscan' eval fit '$out/fit' --truth '$out/foot-session/truth' \
-    --json > '$out/eval-fit.json'"
+  step "$name: sim record ($frames framesets)" "$footscan" --quiet sim record "$dir/scene.json" \
+      -o "$dir/session"
+  step "$name: reconstruct (calibrated rig)" "$footscan" --quiet reconstruct "$dir/session" \
+      --calib "$rig" -o "$dir/recon"
+  step "$name: eval recon" to_file "$dir/eval-recon.json" \
+      "$footscan" --json eval recon "$dir/recon" --truth "$dir/session/truth"
+  step "$name: fit SUPR-Foot, label contact" "$footscan" --quiet fit "$dir/session" \
+      --recon "$dir/recon" -o "$dir/fit"
+  step "$name: eval fit" to_file "$dir/eval-fit.json" \
+      "$footscan" --json eval fit "$dir/fit" --truth "$dir/session/truth"
+}
+subject right-rocking right rocking 2 0.25
+subject left-toe-curl left toe_curl 5 0.10
+
+# --- 4. The deformation network: trained on one subject, applied to the other ----------------
+if has_command train-deformer; then
+  train="$out/subjects/right-rocking"
+  test="$out/subjects/left-toe-curl"
+  step "train-deformer (on right-rocking)" "$footscan" --quiet train-deformer "$train/fit" \
+      -o "$out/deformer.npz"
+  step "left-toe-curl: fit with the network" "$footscan" --quiet fit "$test/session" \
+      --recon "$test/recon" -o "$test/fit-deformer" --deformer "$out/deformer.npz"
+  step "left-toe-curl: eval fit with the network" to_file "$test/eval-fit-deformer.json" \
+      "$footscan" --json eval fit "$test/fit-deformer" --truth "$test/session/truth"
+fi
+
+# --- 5. Report and summary --------------------------------------------------------------------
+if has_command report; then
+  step "report" "$footscan" --quiet report "$out" -o "$out/report"
+fi
 
 echo
-echo "Figures:"
-python3 - "$out" <<'PY'
-import json, sys
-out = sys.argv[1]
-def load(name):
-    try:
-        return json.load(open(f"{out}/{name}"))
-    except Exception as e:  # a missing figure is reported, not hidden
-        return {"error": str(e)}
-info, meas, proj, sess = (load(n) for n in
-    ("model/info.json", "model/measurements.json", "sole-through-glass.json", "session-info.json"))
-def get(d, *keys, default="?"):
-    for k in keys:
-        if isinstance(d, dict) and k in d: d = d[k]
-        else: return default
-    return d
-mm = lambda key: f"{1e3 * get(meas, key, default=float('nan')):.1f}"
-print(f"  foot model: {get(info,'vertices')} vertices, {get(info,'faces')} faces, "
-      f"{len(get(info,'joints',default=[]))} joints, {get(info,'shape_coeffs')} shape components")
-print(f"  mean foot (smooth mesh): length {mm('foot_length_m')} mm, ball width {mm('ball_width_m')} mm, "
-      f"heel width {mm('heel_width_m')} mm, arch height index {get(meas,'arch_height_index'):.3f}")
-print(f"  sole point (0.06, 0, 0) seen through the glass by camera 8: {get(proj,'pixel')}")
-print(f"  session: {get(sess,'framesets','complete')} complete framesets of {get(sess,'framesets','count')} "
-      f"from {len(get(sess,'cameras',default=[]))} cameras, {get(sess,'framesets','missing_pulses')} missing pulses")
-render = load("render-summary.json")
-print(f"  rendered foot: {get(render,'model_vertices_in_contact')} model vertices on the glass, "
-      f"contact area {get(render,'contact_area_cm2', default=float('nan')):.1f} cm2, "
-      f"deepest deformation {get(render,'max_deformation_mm', default=float('nan')):.1f} mm "
-      f"(views: {out}/render/contact-sheet.png)")
-recon = get(load("eval-recon.json"), "overall", default={})
-print(f"  reconstruction vs truth: accuracy median {get(recon,'accuracy_median_mm',default=float('nan')):.2f} mm, "
-      f"p95 {get(recon,'accuracy_p95_mm',default=float('nan')):.2f} mm, completeness "
-      f"{100*get(recon,'completeness',default=float('nan')):.1f} % (sole "
-      f"{100*get(recon,'completeness_sole',default=float('nan')):.1f} %)")
-fit = load("eval-fit.json")
-print(f"  fit vs truth: vertex error mean {get(fit,'mean_error_mm',default=float('nan')):.2f} mm, "
-      f"p95 {get(fit,'p95_error_mm',default=float('nan')):.2f} mm, contact IoU "
-      f"{get(fit,'mean_contact_iou',default=float('nan')):.2f}, foot length within "
-      f"{get(fit,'max_abs_foot_length_error_mm',default=float('nan')):.2f} mm")
-PY
+echo "Figures against the targets (tools/demo/targets.json):"
+status=0
+python3 "$here/demo/summarize.py" "$out" "$here/demo/targets.json" || status=$?
 echo
-echo "Outputs in $out/ (log: $log): meshes per frameset in $out/recon/frames, fits in $out/fit."
-echo "Calibrating the simulated session, the deformation network and the report join the demo"
-echo "with the whole-pipeline issue."
+echo "Outputs in $out/ (log: $log, summary: $out/summary.json):"
+echo "  calibration: $out/calib/rig.json, report $out/calib/rig_report/report.html"
+echo "  per subject: $out/subjects/<name>/{session,recon/frames,fit}, eval-*.json"
+echo "demo: $(( $(date +%s) - demo_start )) s"
+exit "$status"
