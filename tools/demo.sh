@@ -125,7 +125,14 @@ fi
 
 # --- 5. Report and summary --------------------------------------------------------------------
 if has_command report; then
-  step "report" "$footscan" --quiet report "$out" -o "$out/report"
+  for dir in "$out"/subjects/*/; do
+    name="$(basename "$dir")"
+    fit="$dir/fit"
+    [[ -d "$dir/fit-deformer" ]] && fit="$dir/fit-deformer"
+    step "$name: report (HTML)" "$footscan" --quiet report -o "$dir/report" \
+        --session "$dir/session" --recon "$dir/recon" --fit "$fit" \
+        --calib-report "$out/calib/rig_report" --truth "$dir/session/truth" --title "footscan demo: $name"
+  done
 fi
 
 echo
@@ -136,5 +143,6 @@ echo
 echo "Outputs in $out/ (log: $log, summary: $out/summary.json):"
 echo "  calibration: $out/calib/rig.json, report $out/calib/rig_report/report.html"
 echo "  per subject: $out/subjects/<name>/{session,recon/frames,fit}, eval-*.json"
+echo "  reports: $out/subjects/<name>/report/index.html (where footscan report is built)"
 echo "demo: $(( $(date +%s) - demo_start )) s"
 exit "$status"

@@ -61,7 +61,9 @@ def main():
             figures = figures_of(out, t["stage"], subject)
             if figures is None:
                 continue  # the stage did not run (e.g. no deformer built yet): reported below
-            value = figures.get(t["figure"])
+            value = figures
+            for key in t["figure"].split("."):  # "deformer.contact_error_reduction"
+                value = value.get(key) if isinstance(value, dict) else None
             gate = t.get("gate", t["target"])
             ok = passes(value, t["op"], gate)
             row = {"stage": t["stage"], "subject": subject, "figure": t["figure"],
