@@ -45,7 +45,7 @@ DeformerDataset ReadDeformerDataset(const std::string& path);
 struct DeformerTrainOptions {
   int max_epochs = 300;              // passes over the training split, >= 1
   int batch_size = 64;               // samples per minibatch (Adam step), >= 1
-  int chunk_size = 16;               // columns per parallel gradient chunk, >= 1
+  int chunk_size = 32;               // columns per parallel gradient chunk, >= 1
   double learning_rate = 1e-3;       // Adam step size alpha, > 0
   double beta1 = 0.9;                // Adam first-moment decay, in [0, 1)
   double beta2 = 0.999;              // Adam second-moment decay, in [0, 1)
