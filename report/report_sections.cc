@@ -362,7 +362,7 @@ HtmlSection TimingSection(ReportContext& context) {
       if (it != context.fit->summary.end() && it->is_number()) bars.push_back({key, it->get<double>()});
     }
     if (!bars.empty()) {
-      section.html += context.Figure(BarChartSvg(bars, "s", {"Fit stages", "", "", 640, 100, false}),
+      section.html += context.Figure(BarChartSvg(bars, "s", {"Fit stages", "", "", 640, 120, false}),
                                      "Shape estimate, tracking of all frames, and the mean time per frame (fit.json).");
       for (const Bar& bar : bars) timings["fit"][bar.label] = bar.value;
     }
@@ -376,7 +376,7 @@ HtmlSection TimingSection(ReportContext& context) {
       if (value.is_number()) bars.push_back({key.substr(1), value.get<double>()});
     }
     if (bars.empty()) throw ParseError(file.string(), "/", "at least one number (seconds)");
-    section.html += context.Figure(BarChartSvg(bars, "s", {file.filename().string(), "", "", 640, 100, false}),
+    section.html += context.Figure(BarChartSvg(bars, "s", {file.filename().string(), "", "", 640, 120, false}),
                                    "Timings from " + file.string() + ".");
     for (const Bar& bar : bars) timings[file.filename().string()][bar.label] = bar.value;
   }

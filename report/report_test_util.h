@@ -42,6 +42,7 @@ inline TinySession MakeTinySession(const std::filesystem::path& dir, int frames 
   std::vector<TriMesh> scans;
   SessionReconSummary summary;
   summary.session = "tiny";
+  std::filesystem::create_directories(session.recon / "frames");
   for (int k = 0; k < frames; ++k) {
     const double t = k / kTinyFrameRateHz;
     const MotionFrame frame = EvaluateMotion(motion, 0.25 + 0.3 * k);
@@ -82,7 +83,7 @@ inline TinySession MakeTinySession(const std::filesystem::path& dir, int frames 
   input.load = [scans](size_t i) { return scans[i]; };
   SequenceFitOptions options;
   options.side = "right";
-  options.shape_frames = 2;
+  options.shape_frames = 1;
   options.progress = false;
   FitSequence(input, DefaultRightFootModel(), options, session.fit);
   return session;

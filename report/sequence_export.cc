@@ -172,7 +172,7 @@ std::string SequenceExportSummary::BriefReport() const {
   if (num_scans > 0) text += fmt::format(", {} scans", num_scans);
   text += ")\n";
   if (gltf) {
-    text += fmt::format("glTF {}: {} morph targets of {} vertices, {} triangles, {:.1f} s of animation, {} bytes\n",
+    text += fmt::format("glTF {}: {} morph targets of {} vertices, {} triangles, {:.3f} s of animation, {} bytes\n",
                         gltf->file.string(), gltf->num_frames, gltf->num_vertices, gltf->num_triangles,
                         gltf->times_s.back() - gltf->times_s.front(), gltf->bytes);
   }

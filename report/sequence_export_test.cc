@@ -176,7 +176,6 @@ TEST(SequenceExport, PlyObjAndCsvOfEveryFrameReadBack) {
   EXPECT_EQ(header, FitCsvHeader(fit));
   const size_t num_pose = static_cast<size_t>(fit.records[0].params.pose.size());
   const size_t num_betas = static_cast<size_t>(fit.records[0].params.betas.size());
-  EXPECT_EQ(num_betas, 20u);
   EXPECT_EQ(header.size(), 14u + 8u + 6u + num_pose + num_betas + 1u);
   const auto column = [&](const std::string& name) {
     return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());

@@ -88,7 +88,7 @@ TEST(SessionReport, FullReportReferencesOnlyPicturesThatExistAndPlotsErrorsAgain
   const std::string html = ReadFileToString(out / "index.html");
   EXPECT_NE(html.find("Reprojection RMS: 0.2158 px"), std::string::npos);  // the calibration summary
   EXPECT_NE(html.find("<h3>Cameras</h3>"), std::string::npos);
-  EXPECT_NE(html.find("reconstruct"), std::string::npos);                 // the extra timings
+  EXPECT_NE(html.find(">pipeline/reconstruct<"), std::string::npos);      // the extra timings
 
   // report.json holds what is plotted: the fit frames with their measurements and times.
   const nlohmann::json data = ReadJsonFile(out / "report.json");
@@ -104,7 +104,7 @@ TEST(SessionReport, FullReportReferencesOnlyPicturesThatExistAndPlotsErrorsAgain
   // The fit of noisy simulated scans is within a few millimetres of the truth.
   EXPECT_LT(data["fit_eval"]["mean_error_mm"].get<double>(), 3.0);
   EXPECT_EQ(data["timings"]["timings.json"]["pipeline/reconstruct"].get<double>(), 7.25);
-  EXPECT_EQ(data["timings"]["recon"]["depth"].get<double>(), 1.8);  // 3 frames x 0.6 s
+  EXPECT_NEAR(data["timings"]["recon"]["depth"].get<double>(), 1.8, 1e-12);  // 3 frames x 0.6 s
   EXPECT_TRUE(fs::exists(out / "calibration" / "report.html"));
 }
 
