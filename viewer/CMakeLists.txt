@@ -32,14 +32,17 @@ add_dependencies(footscan_viewer viewer_bundle)
 find_program(FOOTSCAN_NODE NAMES node nodejs)
 set(FOOTSCAN_CHROMIUM /usr/bin/chromium CACHE FILEPATH "Chromium for the browser tests")
 if(FOOTSCAN_NODE)
+  set(browser_env "FOOTSCAN_PROGRESS=0;FOOTSCAN_BINARY_DIR=${PROJECT_BINARY_DIR};FOOTSCAN_SOURCE_DIR=${PROJECT_SOURCE_DIR};FOOTSCAN_WEB_DIR=${FOOTSCAN_VIEWER_WEB_DIR};FOOTSCAN_CHROMIUM=${FOOTSCAN_CHROMIUM}")
+  # The session both pages show, made once by the footscan command (a CTest fixture).
+  add_test(NAME viewer/browser_session
+           COMMAND ${FOOTSCAN_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/session_fixture.mjs)
+  set_tests_properties(viewer/browser_session PROPERTIES
+      LABELS "viewer;browser" TIMEOUT 600 FIXTURES_SETUP browser_session ENVIRONMENT "${browser_env}")
   foreach(name viewer report)
-    if(NOT EXISTS ${PROJECT_SOURCE_DIR}/tests/browser/${name}_page_test.mjs)
-      continue()
-    endif()
     add_test(NAME viewer/browser_${name}
              COMMAND ${FOOTSCAN_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/${name}_page_test.mjs)
     set_tests_properties(viewer/browser_${name} PROPERTIES
-        LABELS "viewer;browser" TIMEOUT 300
-        ENVIRONMENT "FOOTSCAN_PROGRESS=0;FOOTSCAN_BINARY_DIR=${PROJECT_BINARY_DIR};FOOTSCAN_SOURCE_DIR=${PROJECT_SOURCE_DIR};FOOTSCAN_WEB_DIR=${FOOTSCAN_VIEWER_WEB_DIR};FOOTSCAN_CHROMIUM=${FOOTSCAN_CHROMIUM}")
+        LABELS "viewer;browser" TIMEOUT 300 FIXTURES_REQUIRED browser_session
+        ENVIRONMENT "${browser_env}")
   endforeach()
 endif()

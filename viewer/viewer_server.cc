@@ -128,7 +128,7 @@ int ViewerServer::Start() {
   for (int i = 0; i < 5000 && !server.is_running(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
-  FOOTSCAN_LOG_INFO("viewer", "serving {} on {}", o.bundle_dir.string(), url());
+  FOOTSCAN_LOG_DEBUG("viewer", "serving {} on {}", o.bundle_dir.string(), url());
   return port;
 }
 

@@ -1,44 +1,27 @@
-// End to end in headless chromium: a small simulated session through the footscan command
-// (sim record -> reconstruct -> fit), `footscan view` on its output, the page loaded, played
-// with the keyboard to the end, stepped, and its canvas checked not to be blank.
+// End to end in headless chromium: `footscan view` on the small simulated session of
+// session_fixture.mjs (sim record -> reconstruct -> fit through the footscan command); the page
+// is loaded, played with the keyboard to the end, stepped, and its canvas checked not blank.
 //   node tests/browser/viewer_page_test.mjs      (ctest: viewer/browser_viewer, label browser)
 // FOOTSCAN_SCREENSHOT_DIR: where to write viewer.png (default: FOOTSCAN_BINARY_DIR/browser).
 import fs from 'node:fs';
 import path from 'node:path';
-import { canvasStats, check, env, openBrowser, run, startView, tempDir } from './browser_util.mjs';
+import { canvasStats, check, env, openBrowser, startView } from './browser_util.mjs';
+import { NUM_FRAMES, sessionDir } from './session_fixture.mjs';
 
-const NUM_FRAMES = 3;
 const BACKGROUND = [0x15, 0x18, 0x1d];  // the renderer's clear colour (viewer/web/src/scene.js)
 // A blank or clear-only canvas has 0 of both; a foot with the rig drawn covers several per cent
 // of the view and spans dark to light shades.
 const MIN_FOREGROUND = 0.02;
 const MIN_LUMINANCE_STD = 8;
 
-function makeSession(dir) {
-  const scene = {
-    format: 'footscan-sim-scene', version: 1, kind: 'foot', name: 'browser-test',
-    rig: { width: 640, height: 512 },  // smaller sensors give too few points for the fit
-    render: { samples_per_axis: 1, noise: true, seed: 5 },
-    subject: { side: 'right', seed: 2, num_betas: 8 },
-    motion: { type: 'rocking', seed: 2, start_s: 0.25, frames: NUM_FRAMES },
-  };
-  fs.writeFileSync(path.join(dir, 'scene.json'), JSON.stringify(scene, null, 2));
-  run(['sim', 'record', path.join(dir, 'scene.json'), '-o', path.join(dir, 'session'), '--quiet']);
-  run(['reconstruct', path.join(dir, 'session'), '--calib', path.join(dir, 'session/truth/rig.json'),
-       '-o', path.join(dir, 'recon'), '--quiet']);
-  run(['fit', path.join(dir, 'session'), '--recon', path.join(dir, 'recon'), '-o', path.join(dir, 'fit'),
-       '--quiet']);
-}
-
 async function counter(page) {
   return (await page.textContent('#frame-counter')).trim();
 }
 
 async function main() {
-  const dir = tempDir('viewer-test');
+  const dir = sessionDir();
   const shots = process.env.FOOTSCAN_SCREENSHOT_DIR || path.join(env.binaryDir, 'browser');
   fs.mkdirSync(shots, { recursive: true });
-  makeSession(dir);
   const view = await startView([dir]);
   check(view.info.num_frames === NUM_FRAMES, `footscan view serves ${NUM_FRAMES} frames (${view.info.num_frames})`);
   check(view.info.has_deformation === true, 'the simulated truth gives deformation colouring');
@@ -95,7 +78,6 @@ async function main() {
     await browser.close();
     const code = await view.stop();
     check(code === 0, `footscan view stops cleanly on SIGINT (exit ${code})`);
-    fs.rmSync(dir, { recursive: true, force: true });
   }
   console.log(`viewer page test passed; screenshots in ${shots}`);
 }
