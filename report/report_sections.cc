@@ -199,16 +199,16 @@ HtmlSection ReconSection(ReportContext& context) {
       sole.x.push_back(t), sole.y.push_back(100.0 * frame.stats.completeness_sole);
     }
     section.html += context.Figure(LinePlotSvg({median, p95, contact}, {"Scan error against the truth", "time (s)",
-                                                                        "mm", 640, 260, true}),
+                                                                        "mm", 600, 260, true}),
                                    "Distance of the scan to the true surface (median, 95th percentile) and the "
                                    "scan's height where the true foot touches the glass (95th percentile).");
-    section.html += context.Figure(LinePlotSvg({completeness, sole}, {"Completeness", "time (s)", "%", 640, 260, true}),
+    section.html += context.Figure(LinePlotSvg({completeness, sole}, {"Completeness", "time (s)", "%", 600, 260, true}),
                                    "Share of the true surface within 1 mm of the scan, overall and on the sole.");
     context.data["recon_eval"] = context.recon_eval->ToJson();
   }
-  section.html += context.Figure(LinePlotSvg({seconds}, {"Reconstruction time per frame", "time (s)", "s", 640, 220, true}),
+  section.html += context.Figure(LinePlotSvg({seconds}, {"Reconstruction time per frame", "time (s)", "s", 600, 220, true}),
                                  "Wall time of each frame (reading and writing included).");
-  section.html += context.Figure(LinePlotSvg({faces}, {"Mesh size", "time (s)", "thousand faces", 640, 220, true}),
+  section.html += context.Figure(LinePlotSvg({faces}, {"Mesh size", "time (s)", "thousand faces", 600, 220, true}),
                                  "Faces of each frame's mesh.");
   section.html += HtmlTable({"frameset", "time s", "status", "vertices", "faces", "watertight", "seconds", "error"}, rows);
   context.data["recon_frames"] = frames;
@@ -235,10 +235,10 @@ HtmlSection FitSection(ReportContext& context) {
       iou.x.push_back(t), iou.y.push_back(frame.fitted ? frame.contact_iou : kNaN);
     }
     section.html += context.Figure(LinePlotSvg({mean, p95, contact}, {"Fit error against the truth", "time (s)", "mm",
-                                                                     640, 260, true}),
+                                                                     600, 260, true}),
                                    "Distance of the fitted vertices to the true deformed surface: mean, 95th "
                                    "percentile, and mean where the true foot touches the glass.");
-    section.html += context.Figure(LinePlotSvg({iou}, {"Contact IoU", "time (s)", "IoU", 640, 220, true}),
+    section.html += context.Figure(LinePlotSvg({iou}, {"Contact IoU", "time (s)", "IoU", 600, 220, true}),
                                    "Intersection over union of the fitted and the true contact vertices.");
     context.data["fit_eval"] = context.fit_eval->ToJson();
   }
@@ -258,7 +258,7 @@ HtmlSection FitSection(ReportContext& context) {
     residuals.push_back(linear);
   }
   section.html += context.Figure(
-      LinePlotSvg(residuals, {"Fit residuals", "time (s)", "mm", 640, 260, true}),
+      LinePlotSvg(residuals, {"Fit residuals", "time (s)", "mm", 600, 260, true}),
       "Distances between the scan and the fitted surface (the fit's own residuals, no truth needed); "
       "with a deformation network also the linear-only fit's.");
   section.html += context.Figure(
@@ -266,7 +266,7 @@ HtmlSection FitSection(ReportContext& context) {
                              [](const FrameFitRecord& r) {
                                return static_cast<double>(std::count(r.contact.begin(), r.contact.end(), 1));
                              })},
-                  {"Contact", "time (s)", "vertices", 640, 220, true}),
+                  {"Contact", "time (s)", "vertices", 600, 220, true}),
       "Model vertices labelled as touching the glass.");
   std::vector<std::vector<std::string>> rows;
   nlohmann::json frames = nlohmann::json::array();
@@ -298,22 +298,22 @@ HtmlSection MeasurementSection(ReportContext& context) {
   section.html += context.Figure(
       LinePlotSvg({MeasurementSeries(context, "foot length", 1e3, &M::foot_length_m),
                    MeasurementSeries(context, "truncated length", 1e3, &M::truncated_length_m)},
-                  {"Foot length", "time (s)", "mm", 640, 240, false}),
+                  {"Foot length", "time (s)", "mm", 600, 240, false}),
       "Heel point to the tip of the longest toe, and to the medial ball point, along the foot axis.");
   section.html += context.Figure(
       LinePlotSvg({MeasurementSeries(context, "ball width", 1e3, &M::ball_width_m),
                    MeasurementSeries(context, "heel width", 1e3, &M::heel_width_m),
                    MeasurementSeries(context, "arch height", 1e3, &M::arch_height_m)},
-                  {"Widths and arch height", "time (s)", "mm", 640, 240, false}),
+                  {"Widths and arch height", "time (s)", "mm", 600, 240, false}),
       "Ball and heel width across the foot axis; dorsal arch height at 50 % of the foot length.");
   section.html += context.Figure(
       LinePlotSvg({MeasurementSeries(context, "ball girth", 1e3, &M::ball_girth_m),
                    MeasurementSeries(context, "instep girth", 1e3, &M::instep_girth_m)},
-                  {"Girths", "time (s)", "mm", 640, 240, false}),
+                  {"Girths", "time (s)", "mm", 600, 240, false}),
       "Tape-measure perimeters of the sections through the ball and the instep.");
   section.html += context.Figure(
       LinePlotSvg({MeasurementSeries(context, "arch height index", 1.0, &M::arch_height_index)},
-                  {"Arch height index", "time (s)", "ratio", 640, 220, false}),
+                  {"Arch height index", "time (s)", "ratio", 600, 220, false}),
       "Arch height / truncated foot length (Williams & McClay 2000).");
   std::vector<std::vector<std::string>> rows;
   for (size_t i = 0; i < fit.records.size(); ++i) {
@@ -349,7 +349,7 @@ HtmlSection TimingSection(ReportContext& context) {
     }
     if (!bars.empty()) {
       section.html += context.Figure(BarChartSvg(bars, "s", {"Reconstruction stages (summed over frames)", "", "",
-                                                            640, 120, false}),
+                                                            600, 120, false}),
                                      "Stage times of the frames computed in the last run (recon summary.json "
                                      "stage_totals; frames run in parallel, so the sum exceeds the wall time).");
       for (const Bar& bar : bars) timings["recon"][bar.label] = bar.value;
@@ -362,7 +362,7 @@ HtmlSection TimingSection(ReportContext& context) {
       if (it != context.fit->summary.end() && it->is_number()) bars.push_back({key, it->get<double>()});
     }
     if (!bars.empty()) {
-      section.html += context.Figure(BarChartSvg(bars, "s", {"Fit stages", "", "", 640, 120, false}),
+      section.html += context.Figure(BarChartSvg(bars, "s", {"Fit stages", "", "", 600, 120, false}),
                                      "Shape estimate, tracking of all frames, and the mean time per frame (fit.json).");
       for (const Bar& bar : bars) timings["fit"][bar.label] = bar.value;
     }
@@ -376,7 +376,7 @@ HtmlSection TimingSection(ReportContext& context) {
       if (value.is_number()) bars.push_back({key.substr(1), value.get<double>()});
     }
     if (bars.empty()) throw ParseError(file.string(), "/", "at least one number (seconds)");
-    section.html += context.Figure(BarChartSvg(bars, "s", {file.filename().string(), "", "", 640, 120, false}),
+    section.html += context.Figure(BarChartSvg(bars, "s", {file.filename().string(), "", "", 600, 120, false}),
                                    "Timings from " + file.string() + ".");
     for (const Bar& bar : bars) timings[file.filename().string()][bar.label] = bar.value;
   }
