@@ -27,6 +27,7 @@ async function main() {
   check(view.info.has_deformation === true, 'the simulated truth gives deformation colouring');
   const browser = await openBrowser(view.url);
   const { page } = browser;
+  let failure = null;
   try {
     await page.goto(view.url);
     await page.waitForFunction(() => window.footscanViewer && window.footscanViewer.ready, null, { timeout: 60000 });
@@ -71,14 +72,25 @@ async function main() {
     const truth = await canvasStats(page, '#canvas', BACKGROUND);
     check(truth.foreground > MIN_FOREGROUND, `the truth in deformation colouring is drawn (${truth.foreground.toFixed(3)})`);
     await page.screenshot({ path: path.join(shots, 'viewer-deformation.png') });
+    // The sole from under the glass in contact colouring, the fit alone (B: view from below).
+    await page.selectOption('#colour-mode', 'contact');
+    await page.click('#show-truth');
+    await page.click('#show-fit');
+    await page.keyboard.press('b');
+    await page.waitForTimeout(300);
+    const below = await canvasStats(page, '#canvas', BACKGROUND);
+    check(below.foreground > MIN_FOREGROUND, `the fit seen from below is drawn (${below.foreground.toFixed(3)})`);
+    await page.screenshot({ path: path.join(shots, 'viewer-contact-below.png') });
 
     check(browser.errors.length === 0, `no console or page errors (${browser.errors.join('; ')})`);
     check(browser.blocked.length === 0, `no request left the page's origin (${browser.blocked.join(', ')})`);
-  } finally {
-    await browser.close();
-    const code = await view.stop();
-    check(code === 0, `footscan view stops cleanly on SIGINT (exit ${code})`);
+  } catch (error) {
+    failure = error;
   }
+  await browser.close();
+  const code = await view.stop();
+  if (failure) throw failure;
+  check(code === 0, `footscan view stops cleanly on SIGINT (exit ${code})`);
   console.log(`viewer page test passed; screenshots in ${shots}`);
 }
 

@@ -155,6 +155,7 @@ function bindUi(scene, player) {
     c: () => toggle('cameras'), g: () => toggle('glass'),
     m: () => setMode(MODES[(MODES.indexOf(state.mode) + 1) % MODES.length], scene),
     r: () => scene.resetView(),
+    b: () => scene.viewFromBelow(),
     '?': () => $('help').classList.toggle('open'),
     Escape: () => $('help').classList.remove('open'),
   };

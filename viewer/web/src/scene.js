@@ -50,6 +50,15 @@ export class ViewerScene {
     this.controls.update();
   }
 
+  // Looks at the current target from under the glass (as the cameras below do), keeping the
+  // distance; slightly off the vertical so the orbit controls keep +z as up.
+  viewFromBelow() {
+    const distance = this.camera.position.distanceTo(this.controls.target);
+    const direction = new THREE.Vector3(0.02, -0.12, -1).normalize();
+    this.camera.position.copy(this.controls.target).addScaledVector(direction, distance);
+    this.controls.update();
+  }
+
   // Looks at a bounding box from the front-left above, as a person beside the rig does.
   frame(box) {
     if (box.isEmpty()) return;
