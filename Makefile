@@ -69,13 +69,17 @@ ci-asan: deps
 	tools/setup-test-env.sh
 	ctest --test-dir build/asan -L '$(ASAN_LABELS)' -j$(JOBS) --output-on-failure --timeout 1800
 
+# Left out of the TSan job, with the reason (docs/reliability.md): recorder_aravis_test runs
+# four in-process fake GigE cameras whose 25 Hz frame clocks fall behind at TSan speed (7 of 20
+# framesets), a timing failure, not a race; it runs in make test and under ASan.
+TSAN_EXCLUDE ?= ^capture/recorder_aravis_test$$
 ci-tsan: deps
 	cmake --preset tsan
 	cmake --build build/tsan -j$(JOBS) --target \
-	    $$(ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
+	    $$(ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
 	tools/setup-test-env.sh
 	G_SLICE=always-malloc TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tools/ci/tsan-suppressions.txt" \
-	    ctest --test-dir build/tsan -L '$(TSAN_LABEL)' --output-on-failure --timeout 1800
+	    ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' --output-on-failure --timeout 1800
 
 ci-fuzz: fuzz
 
