@@ -8,13 +8,13 @@
 // counter is CPU microseconds per sample and epoch, which extrapolates to any data set size
 // and epoch count (wall time on an idle machine is about CPU / T).
 // BM_DeformerTrainDefault: a whole default training run on the same set (2 threads).
-#include <benchmark/benchmark.h>
-
-#include <random>
-
 #include "core/parallel.h"
 #include "fitting/deformer_synthetic.h"
 #include "fitting/deformer_training.h"
+
+#include <benchmark/benchmark.h>
+
+#include <random>
 
 namespace footscan {
 namespace {
@@ -57,9 +57,9 @@ void BM_DeformerTrainEpoch(benchmark::State& state) {
     TrainDeformer(data, options, net);
   }
   state.SetItemsProcessed(state.iterations() * data.num_samples());
-  state.counters["us_per_sample"] = benchmark::Counter(
-      1e-6 * data.num_samples(),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["us_per_sample"] =
+      benchmark::Counter(1e-6 * data.num_samples(), benchmark::Counter::kIsIterationInvariantRate |
+                                                        benchmark::Counter::kInvert);
 }
 // Args: threads, chunk size (columns per parallel gradient chunk).
 BENCHMARK(BM_DeformerTrainEpoch)

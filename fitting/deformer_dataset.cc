@@ -1,13 +1,13 @@
 // The deformer training set file (.npz, format "footscan-deformer-dataset" version 1; keys in
 // docs/deformer-network.md): inputs (N, input_size) and targets (N, 3V) float32 rows, one per
 // sample, a group id per sample and the group names.
-#include <fmt/format.h>
-
-#include <cmath>
-
 #include "core/error.h"
 #include "fitting/deformer_internal.h"
 #include "fitting/deformer_training.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
 
 namespace footscan {
 
@@ -50,9 +50,10 @@ void DeformerDataset::Check() const {
   }
   for (size_t i = 0; i < groups.size(); ++i) {
     if (groups[i] < 0 || groups[i] >= static_cast<int>(group_names.size())) {
-      throw InvalidArgument(fmt::format("DeformerDataset: sample {} has group {}, expected an "
-                                        "index into the {} group names",
-                                        i, groups[i], group_names.size()));
+      throw InvalidArgument(
+          fmt::format("DeformerDataset: sample {} has group {}, expected an "
+                      "index into the {} group names",
+                      i, groups[i], group_names.size()));
     }
   }
   for (size_t g = 0; g < group_names.size(); ++g) {
@@ -74,13 +75,12 @@ void WriteDeformerDataset(const std::string& path, const DeformerDataset& datase
   NpzWriter writer;
   writer.Add("format", deformer_internal::StringArray(kDatasetFormat));
   writer.Add("version", Int32Array({1}, {kDatasetVersion}));
-  writer.Add("layout", Int32Array({3}, {layout.num_joints, layout.num_shape,
-                                        layout.num_vertices}));
+  writer.Add("layout", Int32Array({3}, {layout.num_joints, layout.num_shape, layout.num_vertices}));
   // A column-major (rows x N) matrix is the C-order array (N, rows): one row per sample.
   writer.Add("inputs", FloatArray({n, layout.input_size()}, dataset.inputs.data()));
   writer.Add("targets", FloatArray({n, layout.output_size()}, dataset.targets.data()));
-  writer.Add("groups", Int32Array({n}, std::vector<int32_t>(dataset.groups.begin(),
-                                                            dataset.groups.end())));
+  writer.Add("groups",
+             Int32Array({n}, std::vector<int32_t>(dataset.groups.begin(), dataset.groups.end())));
   const int32_t num_groups = static_cast<int32_t>(dataset.group_names.size());
   writer.Add("num_groups", Int32Array({1}, {num_groups}));
   writer.Add("group_names", deformer_internal::StringArray(JoinLines(dataset.group_names)));
@@ -94,8 +94,9 @@ DeformerDataset ReadDeformerDataset(const std::string& path) {
   const std::vector<int64_t> counts = npz.Ints("layout", 1, nullptr);
   if (counts.size() != 3 || counts[0] < 1 || counts[1] < 0 || counts[2] < 1 ||
       counts[0] > 1000000 || counts[1] > 1000000 || counts[2] > 1000000) {
-    npz.Fail("layout", "expected 3 counts (num_joints >= 1, num_shape >= 0, num_vertices >= 1, "
-                       "each at most 1e6)");
+    npz.Fail("layout",
+             "expected 3 counts (num_joints >= 1, num_shape >= 0, num_vertices >= 1, "
+             "each at most 1e6)");
   }
   dataset.layout = {static_cast<int>(counts[0]), static_cast<int>(counts[1]),
                     static_cast<int>(counts[2])};

@@ -8,14 +8,14 @@
 // LeakyReLU y = max(x, a x) for 0 <= a < 1, dx = dy where y > 0, a dy elsewhere.
 #pragma once
 
+#include "fitting/npz.h"
+
 #include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include "fitting/npz.h"
 
 namespace footscan::deformer_internal {
 

@@ -1,14 +1,14 @@
 #include "fitting/deformer_network.h"
 
-#include <fmt/format.h>
-
-#include <cmath>
-#include <random>
-
 #include "core/error.h"
 #include "core/options.h"
 #include "fitting/deformer_internal.h"
 #include "fitting/supr_forward.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <random>
 
 namespace footscan {
 
@@ -89,9 +89,10 @@ void DeformerNetwork::CheckMatches(const SuprModel& model, const std::string& wh
 
 void DeformerNetwork::set_mask(const Eigen::VectorXf& mask) {
   if (mask.size() != layout_.num_vertices) {
-    throw InvalidArgument(fmt::format("DeformerNetwork::set_mask: {} values, expected one per "
-                                      "vertex ({})",
-                                      mask.size(), layout_.num_vertices));
+    throw InvalidArgument(
+        fmt::format("DeformerNetwork::set_mask: {} values, expected one per "
+                    "vertex ({})",
+                    mask.size(), layout_.num_vertices));
   }
   for (Eigen::Index v = 0; v < mask.size(); ++v) {
     if (!(mask[v] >= 0.0f && mask[v] <= 1.0f)) {
@@ -107,16 +108,18 @@ void DeformerNetwork::set_input_normalization(const Eigen::VectorXf& shift,
                                               const Eigen::VectorXf& scale) {
   const int n = layout_.input_size();
   if (shift.size() != n || scale.size() != n) {
-    throw InvalidArgument(fmt::format("DeformerNetwork::set_input_normalization: {} shifts and "
-                                      "{} scales, expected {} each (the input size)",
-                                      shift.size(), scale.size(), n));
+    throw InvalidArgument(
+        fmt::format("DeformerNetwork::set_input_normalization: {} shifts and "
+                    "{} scales, expected {} each (the input size)",
+                    shift.size(), scale.size(), n));
   }
   for (int i = 0; i < n; ++i) {
     if (!std::isfinite(shift[i]) || !std::isfinite(scale[i]) || !(scale[i] > 0.0f)) {
-      throw InvalidArgument(fmt::format("DeformerNetwork::set_input_normalization: input {} has "
-                                        "shift {} and scale {}, expected finite values and a "
-                                        "scale > 0",
-                                        i, shift[i], scale[i]));
+      throw InvalidArgument(
+          fmt::format("DeformerNetwork::set_input_normalization: input {} has "
+                      "shift {} and scale {}, expected finite values and a "
+                      "scale > 0",
+                      i, shift[i], scale[i]));
     }
   }
   input_shift_ = shift;
@@ -141,14 +144,16 @@ void DeformerNetwork::PackInput(std::span<const double> pose_axis_angle,
                                 float* input) const {
   const int nj = layout_.num_joints, nv = layout_.num_vertices;
   if (static_cast<int>(pose_axis_angle.size()) != 3 * nj) {
-    throw InvalidArgument(fmt::format("DeformerNetwork::PackInput: pose has {} values, the "
-                                      "network needs 3 x {} joints",
-                                      pose_axis_angle.size(), nj));
+    throw InvalidArgument(
+        fmt::format("DeformerNetwork::PackInput: pose has {} values, the "
+                    "network needs 3 x {} joints",
+                    pose_axis_angle.size(), nj));
   }
   if (static_cast<int>(contact.size()) != nv) {
-    throw InvalidArgument(fmt::format("DeformerNetwork::PackInput: contact has {} labels, the "
-                                      "network needs one per vertex ({})",
-                                      contact.size(), nv));
+    throw InvalidArgument(
+        fmt::format("DeformerNetwork::PackInput: contact has {} labels, the "
+                    "network needs one per vertex ({})",
+                    contact.size(), nv));
   }
   double rotation[9], features[4];
   for (int j = 0; j < nj; ++j) {
@@ -169,10 +174,11 @@ void DeformerNetwork::Predict(const Eigen::Ref<const Eigen::MatrixXf>& inputs,
   const Eigen::Index n = inputs.cols();
   if (inputs.rows() != layout_.input_size() || offsets.rows() != layout_.output_size() ||
       offsets.cols() != n) {
-    throw InvalidArgument(fmt::format("DeformerNetwork::Predict: inputs {} x {} and offsets {} x "
-                                      "{}, expected {} x N and {} x N",
-                                      inputs.rows(), n, offsets.rows(), offsets.cols(),
-                                      layout_.input_size(), layout_.output_size()));
+    throw InvalidArgument(
+        fmt::format("DeformerNetwork::Predict: inputs {} x {} and offsets {} x "
+                    "{}, expected {} x N and {} x N",
+                    inputs.rows(), n, offsets.rows(), offsets.cols(), layout_.input_size(),
+                    layout_.output_size()));
   }
   const Eigen::Index block = std::min<Eigen::Index>(n, kPredictColumnBlock);
   const size_t num_layers = layers_.size();

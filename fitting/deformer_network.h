@@ -15,15 +15,15 @@
 //   VertexMatrix offsets = net.PredictOffsets(pose, betas, contact);  // V x 3, metres
 #pragma once
 
+#include "core/mesh.h"
+#include "fitting/supr_model.h"
+
 #include <Eigen/Core>
 
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
-
-#include "core/mesh.h"
-#include "fitting/supr_model.h"
 
 namespace footscan {
 
@@ -33,7 +33,7 @@ struct DeformerLayout {
   int num_shape = 2;       // the first betas
   int num_vertices = 266;  // contact labels (one per model vertex) and offsets (3 per vertex)
   int input_size() const { return 4 * num_joints + num_shape + num_vertices; }  // 320
-  int output_size() const { return 3 * num_vertices; }  // x0,y0,z0,x1,...
+  int output_size() const { return 3 * num_vertices; }                          // x0,y0,z0,x1,...
   // Offsets of the three input blocks inside an input column.
   int shape_offset() const { return 4 * num_joints; }
   int contact_offset() const { return 4 * num_joints + num_shape; }

@@ -1,14 +1,14 @@
 // The deformer weights file (.npz, format "footscan-deformer" version 1; keys in
 // docs/deformer-network.md) and the checked .npz helpers shared with the dataset file.
+#include "core/error.h"
+#include "fitting/deformer_internal.h"
+#include "fitting/deformer_network.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
-
-#include "core/error.h"
-#include "fitting/deformer_internal.h"
-#include "fitting/deformer_network.h"
 
 namespace footscan {
 
@@ -94,8 +94,8 @@ std::vector<int64_t> CheckedNpz::Ints(const std::string& key, int rank,
 double CheckedNpz::Scalar(const std::string& key) const {
   const NpyArray array = Get(key);
   if (!NpyDtypeIsFloat(array.dtype) || array.num_elements() != 1) {
-    Fail(key, fmt::format("dtype {} shape {}, expected one float value",
-                          NpyDtypeDescr(array.dtype), array.ShapeString()));
+    Fail(key, fmt::format("dtype {} shape {}, expected one float value", NpyDtypeDescr(array.dtype),
+                          array.ShapeString()));
   }
   const double value = array.ToDoubles()[0];
   if (!std::isfinite(value)) Fail(key, fmt::format("{}, expected a finite value", value));
@@ -164,8 +164,8 @@ void DeformerNetwork::Save(const std::string& path) const {
   NpzWriter writer;
   writer.Add("format", deformer_internal::StringArray(kDeformerFormat));
   writer.Add("version", Int32Array({1}, {kDeformerVersion}));
-  writer.Add("layout", Int32Array({3}, {layout_.num_joints, layout_.num_shape,
-                                        layout_.num_vertices}));
+  writer.Add("layout",
+             Int32Array({3}, {layout_.num_joints, layout_.num_shape, layout_.num_vertices}));
   const auto& arch = architecture_;
   writer.Add("encoder_widths", Int32Array({static_cast<int64_t>(arch.encoder_widths.size())},
                                           ToInt32s(arch.encoder_widths)));
@@ -181,8 +181,8 @@ void DeformerNetwork::Save(const std::string& path) const {
   for (size_t l = 0; l < layers_.size(); ++l) {
     const RowMajorFloats weight = layers_[l].weight;  // (out, in) in C order
     writer.Add(fmt::format("W_{}", l), FloatArray({weight.rows(), weight.cols()}, weight.data()));
-    writer.Add(fmt::format("b_{}", l), FloatArray({layers_[l].bias.size()},
-                                                  layers_[l].bias.data()));
+    writer.Add(fmt::format("b_{}", l),
+               FloatArray({layers_[l].bias.size()}, layers_[l].bias.data()));
   }
   writer.Write(path);
 }

@@ -1,5 +1,9 @@
 #include "fitting/deformer_network.h"
 
+#include "core/error.h"
+#include "fitting/deformer_internal.h"
+#include "fitting/npz.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,10 +13,6 @@
 #include <iterator>
 #include <numbers>
 #include <random>
-
-#include "core/error.h"
-#include "fitting/deformer_internal.h"
-#include "fitting/npz.h"
 
 // Counts heap allocations (malloc is what Eigen and operator new both end in) while enabled:
 // the zero-allocation claim of Predict is checked against it.
@@ -151,8 +151,10 @@ TEST(DeformerLayers, NetworkGradientMatchesCentralDifferences) {
   };
   for (size_t l = 0; l < mlp.weights.size(); ++l) {
     // Piecewise quadratic; a step of 1e-6 crosses a LeakyReLU kink with negligible odds.
-    EXPECT_LT((NumericGradient(loss, mlp.weights[l], 1e-6) - grads.weights[l]).cwiseAbs()
-                  .maxCoeff(), 1e-7) << "layer " << l;
+    EXPECT_LT(
+        (NumericGradient(loss, mlp.weights[l], 1e-6) - grads.weights[l]).cwiseAbs().maxCoeff(),
+        1e-7)
+        << "layer " << l;
     Matrix<double> bias = mlp.biases[l];
     auto bias_loss = [&] {
       mlp.biases[l] = bias.col(0);
@@ -192,7 +194,8 @@ TEST(DeformerLayers, FloatGradientAgreesWithDouble) {
   for (size_t l = 0; l < mlp_d.weights.size(); ++l) {
     const double scale = grads_d.weights[l].cwiseAbs().maxCoeff();
     EXPECT_LT((grads_f.weights[l].cast<double>() - grads_d.weights[l]).cwiseAbs().maxCoeff(),
-              1e-4 * scale) << "layer " << l;
+              1e-4 * scale)
+        << "layer " << l;
   }
 }
 
@@ -245,9 +248,9 @@ TEST(DeformerNetwork, ChecksLayoutAndArchitecture) {
 TEST(DeformerNetwork, PackInputMatchesQuaternionFeatures) {
   const DeformerNetwork net(DeformerLayout{}, DeformerArchitecture{}, 1);
   std::vector<double> pose(39, 0.0);
-  pose[0] = std::numbers::pi / 2;  // root: 90 degrees about x
-  pose[3 * 4 + 1] = 0.3;           // joint 4: 0.3 rad about y
-  pose[3 * 4 + 2] = -0.4;          //          and -0.4 about z (angle 0.5)
+  pose[0] = std::numbers::pi / 2;           // root: 90 degrees about x
+  pose[3 * 4 + 1] = 0.3;                    // joint 4: 0.3 rad about y
+  pose[3 * 4 + 2] = -0.4;                   //          and -0.4 about z (angle 0.5)
   const std::vector<double> betas = {0.7};  // the second one is missing: 0
   std::vector<uint8_t> contact(266, 0);
   contact[5] = 1;
@@ -349,14 +352,16 @@ TEST(DeformerNetwork, CheckMatchesRefusesOtherVertexOrJointCounts) {
     const std::string message = e.what();
     EXPECT_NE(message.find("net.npz: the deformer network has 266 vertices, the model "
                            "'test-foot' has 300"),
-              std::string::npos) << message;
+              std::string::npos)
+        << message;
   }
   try {
     net.CheckMatches(ModelWithCounts(266, 12), "net.npz");
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("13 joints, the model 'test-foot' has 12"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -437,7 +442,8 @@ TEST_F(DeformerFileTest, CorruptFilesGiveParseErrorsNamingTheKey) {
       }
     });
   };
-  Rewrite(good, bad, [](auto& arrays) { std::erase_if(arrays, [](auto& p) { return p.first == "W_1"; }); });
+  Rewrite(good, bad,
+          [](auto& arrays) { std::erase_if(arrays, [](auto& p) { return p.first == "W_1"; }); });
   ExpectParseError(bad, "W_1", "missing key");
   const std::vector<double> zeros(32 * 320, 0.0);
   replace("W_0", NpyArray::FromDoubles({320, 32}, zeros));
@@ -460,9 +466,8 @@ TEST_F(DeformerFileTest, CorruptFilesGiveParseErrorsNamingTheKey) {
   const std::vector<int32_t> widths = {32, -4};
   replace("encoder_widths", NpyArray::FromInt32s({2}, widths));
   ExpectParseError(bad, "encoder_widths[1]", "expected a count in [1, 100000]");
-  Rewrite(good, bad, [&](auto& arrays) {
-    arrays.emplace_back("W_4", NpyArray::FromDoubles({16}, bias));
-  });
+  Rewrite(good, bad,
+          [&](auto& arrays) { arrays.emplace_back("W_4", NpyArray::FromDoubles({16}, bias)); });
   ExpectParseError(bad, "W_4", "unexpected key");
   EXPECT_THROW(DeformerNetwork::Load(Path("missing.npz")), Error);
 }

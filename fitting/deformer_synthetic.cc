@@ -1,12 +1,12 @@
 #include "fitting/deformer_synthetic.h"
 
+#include "core/options.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
 #include <numbers>
 #include <random>
-
-#include "core/options.h"
 
 namespace footscan {
 
@@ -59,8 +59,8 @@ DeformerDataset MakeSyntheticDeformerDataset(const SyntheticDeformerOptions& opt
         contact[v] = p > 0.0 ? 1 : 0;
         const double offset[3] = {0.25 * p * pitch, -p * (1.0 + 0.15 * beta0), 0.3 * p * pitch};
         for (int a = 0; a < 3; ++a) {
-          data.targets(3 * v + a, col) = static_cast<float>(
-              options.max_offset_m * offset[a] + options.noise_m * normal(rng));
+          data.targets(3 * v + a, col) =
+              static_cast<float>(options.max_offset_m * offset[a] + options.noise_m * normal(rng));
         }
       }
       packer.PackInput(pose, betas, contact, data.inputs.col(col).data());

@@ -5,19 +5,19 @@
 // sequences (footscan train-deformer).
 #pragma once
 
-#include <cstdint>
-
 #include "fitting/deformer_training.h"
+
+#include <cstdint>
 
 namespace footscan {
 
 struct SyntheticDeformerOptions {
-  DeformerLayout layout;          // counts of the generated inputs and targets
-  int num_groups = 8;             // sequences, >= 1
-  int samples_per_group = 60;     // frames per sequence, >= 1
-  double max_offset_m = 0.006;    // sole compression at full pressure, metres, > 0
-  double noise_m = 0.0;           // Gaussian noise added to the targets, metres, >= 0
-  uint64_t seed = 7;              // per-group betas, phases and small joint angles
+  DeformerLayout layout;        // counts of the generated inputs and targets
+  int num_groups = 8;           // sequences, >= 1
+  int samples_per_group = 60;   // frames per sequence, >= 1
+  double max_offset_m = 0.006;  // sole compression at full pressure, metres, > 0
+  double noise_m = 0.0;         // Gaussian noise added to the targets, metres, >= 0
+  uint64_t seed = 7;            // per-group betas, phases and small joint angles
   void Check() const;
 };
 

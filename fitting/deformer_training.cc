@@ -1,5 +1,11 @@
 #include "fitting/deformer_training.h"
 
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/options.h"
+#include "core/parallel.h"
+#include "fitting/deformer_internal.h"
+
 #include <fmt/format.h>
 #include <tbb/task_arena.h>
 
@@ -9,12 +15,6 @@
 #include <numeric>
 #include <random>
 #include <set>
-
-#include "core/error.h"
-#include "core/logging.h"
-#include "core/options.h"
-#include "core/parallel.h"
-#include "fitting/deformer_internal.h"
 
 namespace footscan {
 
@@ -178,7 +178,9 @@ class Trainer {
  public:
   Trainer(const DeformerTrainOptions& options, const DeformerNetwork& network,
           const Prepared& train)
-      : options_(options), train_(train), mlp_(ToMlp(network)),
+      : options_(options),
+        train_(train),
+        mlp_(ToMlp(network)),
         slope_(network.architecture().negative_slope) {
     row_mask_ = RowMask(network, &masked_vertices_);
     m_.SetZeroLike(mlp_);
@@ -230,9 +232,8 @@ class Trainer {
         chunk.grads.weights[l].setZero();
         chunk.grads.biases[l].setZero();
       }
-      chunk.loss = deformer_internal::MlpLossAndGradient(mlp_, slope_, chunk.x, chunk.t,
-                                                         row_mask_, normalizer, chunk.grads,
-                                                         chunk.scratch);
+      chunk.loss = deformer_internal::MlpLossAndGradient(mlp_, slope_, chunk.x, chunk.t, row_mask_,
+                                                         normalizer, chunk.grads, chunk.scratch);
     });
     // Ordered reduction into chunk 0, then the Adam step per parameter array.
     double loss = chunks_[0].loss;
@@ -350,9 +351,10 @@ DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
       }
       ++summary.epochs_run;
       if (!std::isfinite(criterion)) {
-        throw NumericalError(fmt::format("TrainDeformer: the loss became {} at epoch {}; lower "
-                                         "learning_rate",
-                                         criterion, epoch));
+        throw NumericalError(
+            fmt::format("TrainDeformer: the loss became {} at epoch {}; lower "
+                        "learning_rate",
+                        criterion, epoch));
       }
       if (criterion < best_criterion * (1.0 - options.min_improvement)) {
         best_criterion = criterion;
@@ -392,8 +394,8 @@ double DeformerRms(const DeformerNetwork& network, const DeformerDataset& datase
   }
   for (int c : columns) {
     if (c < 0 || c >= dataset.num_samples()) {
-      throw InvalidArgument(fmt::format("DeformerRms: column {} outside the {} samples", c,
-                                        dataset.num_samples()));
+      throw InvalidArgument(
+          fmt::format("DeformerRms: column {} outside the {} samples", c, dataset.num_samples()));
     }
   }
   std::vector<int> all;

@@ -12,16 +12,15 @@
 //   net.Save("deformer.npz");
 #pragma once
 
-#include <Eigen/Core>
+#include "core/progress.h"
+#include "fitting/deformer_network.h"
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include "core/progress.h"
-#include "fitting/deformer_network.h"
 
 namespace footscan {
 
@@ -62,7 +61,7 @@ struct DeformerTrainOptions {
 
 struct DeformerTrainSummary {
   int epochs_run = 0;
-  int best_epoch = -1;  // 0-based epoch whose weights were kept
+  int best_epoch = -1;                   // 0-based epoch whose weights were kept
   std::vector<double> train_rms_m;       // per epoch, RMS of the masked offset error, metres
   std::vector<double> validation_rms_m;  // per epoch (empty without a validation split)
   double best_validation_rms_m = 0.0;    // at best_epoch (train RMS without validation)

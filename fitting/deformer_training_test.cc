@@ -1,5 +1,10 @@
 #include "fitting/deformer_training.h"
 
+#include "core/error.h"
+#include "fitting/deformer_internal.h"
+#include "fitting/deformer_synthetic.h"
+#include "fitting/npz.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,17 +13,14 @@
 #include <filesystem>
 #include <functional>
 
-#include "core/error.h"
-#include "fitting/deformer_internal.h"
-#include "fitting/deformer_synthetic.h"
-#include "fitting/npz.h"
-
 namespace footscan {
 namespace {
 
 // A small layout keeps every training run well under a second.
 DeformerLayout SmallLayout() { return DeformerLayout{3, 2, 40}; }
-DeformerArchitecture SmallArchitecture() { return DeformerArchitecture{{64, 32}, 16, {32, 64}, 0.1}; }
+DeformerArchitecture SmallArchitecture() {
+  return DeformerArchitecture{{64, 32}, 16, {32, 64}, 0.1};
+}
 
 DeformerDataset SmallDataset(double noise_m = 0.0, int num_groups = 8) {
   SyntheticDeformerOptions options;
@@ -48,12 +50,12 @@ double TargetRms(const DeformerDataset& data, const std::vector<int>& columns) {
   return std::sqrt(sum / (columns.size() * data.layout.num_vertices));
 }
 
-std::vector<int> ColumnsOfGroups(const DeformerDataset& data,
-                                 const std::vector<std::string>& names, bool inside) {
+std::vector<int> ColumnsOfGroups(const DeformerDataset& data, const std::vector<std::string>& names,
+                                 bool inside) {
   std::vector<int> columns;
   for (int i = 0; i < data.num_samples(); ++i) {
-    const bool held = std::find(names.begin(), names.end(), data.group_names[data.groups[i]]) !=
-                      names.end();
+    const bool held =
+        std::find(names.begin(), names.end(), data.group_names[data.groups[i]]) != names.end();
     if (held == inside) columns.push_back(i);
   }
   return columns;
