@@ -68,7 +68,8 @@ def main():
             ok = passes(value, t["op"], gate)
             row = {"stage": t["stage"], "subject": subject, "figure": t["figure"],
                    "label": t["label"], "unit": t["unit"], "value": value, "op": t["op"],
-                   "target": t["target"], "gate": gate, "target_met": t.get("met", True) and ok,
+                   "target": t["target"], "gate": gate,
+                   "target_met": passes(value, t["op"], t["target"]),
                    "passed": ok}
             if "error" in figures:
                 row["error"] = figures["error"]
