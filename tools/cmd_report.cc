@@ -19,6 +19,7 @@ struct ReportArgs {
   std::string output;
   std::string session, recon, fit, calib_report, truth;
   std::vector<std::string> timings;
+  bool no_contact_sheet = false;
 };
 
 void SetupReport(CLI::App& app, const GlobalOptions& global) {
@@ -36,10 +37,10 @@ void SetupReport(CLI::App& app, const GlobalOptions& global) {
                      "Frames rendered, spread over the sequence (default 4)");
   report->add_option("--frame-rate", args->options.frame_rate_hz,
                      "Frame rate for frame times without a reconstruction (default: the session's rig, else 60)");
-  report->add_flag("!--no-contact-sheet", args->options.session_contact_sheet,
-                   "Leave out the thumbnails of the first frameset");
+  report->add_flag("--no-contact-sheet", args->no_contact_sheet, "Leave out the thumbnails of the first frameset");
   report->callback([args, &global] {
     SessionReportOptions options = args->options;
+    options.session_contact_sheet = !args->no_contact_sheet;
     options.session = args->session;
     options.recon = args->recon;
     options.fit = args->fit;
