@@ -45,7 +45,7 @@ TEST_F(BatchLocalTest, KilledAndRestartedRunEqualsUninterruptedRun) {
   const fs::path plan_b = WritePlan(dir_, session_, "plan-b", dir_ / "out-b");
 
   // Uninterrupted.
-  ASSERT_EQ(Run({"batch", plan_a.string(), "--json", "--quiet"}, dir_ / "a.log"), 0)
+  ASSERT_EQ(RunChild({"batch", plan_a.string(), "--json", "--quiet"}, dir_ / "a.log"), 0)
       << ReadText(dir_ / "a.log");
   const nlohmann::json summary_a = Summary(dir_ / "out-a");
   EXPECT_EQ(summary_a["num_tasks"], 6);
@@ -54,15 +54,15 @@ TEST_F(BatchLocalTest, KilledAndRestartedRunEqualsUninterruptedRun) {
   EXPECT_EQ(summary_a["executor"], "local");
 
   // Killed after its first frame record, then restarted.
-  const pid_t pid = Spawn({"batch", plan_b.string(), "--quiet"}, dir_ / "b1.log");
+  const pid_t pid = SpawnChild({"batch", plan_b.string(), "--quiet"}, dir_ / "b1.log");
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (!AnyFrameRecord(dir_ / "out-b") && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_EQ(::kill(pid, SIGKILL), 0);
-  ASSERT_EQ(Wait(pid), 128 + SIGKILL) << "the batch finished before it was killed";
+  ASSERT_EQ(WaitChild(pid), 128 + SIGKILL) << "the batch finished before it was killed";
   EXPECT_FALSE(fs::exists(dir_ / "out-b" / "batch-summary.json"));
-  ASSERT_EQ(Run({"batch", plan_b.string(), "--json", "--quiet"}, dir_ / "b2.log"), 0)
+  ASSERT_EQ(RunChild({"batch", plan_b.string(), "--json", "--quiet"}, dir_ / "b2.log"), 0)
       << ReadText(dir_ / "b2.log");
   const nlohmann::json summary_b = Summary(dir_ / "out-b");
   EXPECT_EQ(summary_b["num_ok"], 6);
@@ -78,7 +78,7 @@ TEST_F(BatchLocalTest, KilledAndRestartedRunEqualsUninterruptedRun) {
   ExpectSameOutputs(dir_ / "out-a", dir_ / "out-b");
 
   // Everything done: a rerun resumes all six tasks and computes nothing.
-  ASSERT_EQ(Run({"batch", plan_b.string(), "--json", "--quiet"}, dir_ / "b3.log"), 0);
+  ASSERT_EQ(RunChild({"batch", plan_b.string(), "--json", "--quiet"}, dir_ / "b3.log"), 0);
   const nlohmann::json summary_c = Summary(dir_ / "out-b");
   EXPECT_EQ(summary_c["num_resumed"], 6);
   EXPECT_EQ(summary_c["num_attempts"], 0);
@@ -89,7 +89,7 @@ TEST_F(BatchLocalTest, FailedTaskIsRetriedAndTheListShowsTheTasks) {
   const fs::path plan = WritePlan(dir_, session_, "plan-c", dir_ / "out-c");
   fs::remove_all(dir_ / "out-c");
   // rock/recon/1 fails once, the retry succeeds; the summary counts two attempts.
-  ASSERT_EQ(Run({"batch", plan.string(), "--json", "--quiet"}, dir_ / "c.log",
+  ASSERT_EQ(RunChild({"batch", plan.string(), "--json", "--quiet"}, dir_ / "c.log",
                 {"FOOTSCAN_BATCH_FAIL_ONCE=rock/recon/1"}), 0)
       << ReadText(dir_ / "c.log");
   const nlohmann::json summary = Summary(dir_ / "out-c");
@@ -98,7 +98,7 @@ TEST_F(BatchLocalTest, FailedTaskIsRetriedAndTheListShowsTheTasks) {
     EXPECT_EQ(task["attempts"], task["id"] == "rock/recon/1" ? 2 : 1) << task.dump();
   }
   ExpectSameOutputs(dir_ / "out-a", dir_ / "out-c");
-  ASSERT_EQ(Run({"batch", "tasks", plan.string()}, dir_ / "tasks.log"), 0);
+  ASSERT_EQ(RunChild({"batch", "tasks", plan.string()}, dir_ / "tasks.log"), 0);
   const std::string list = ReadText(dir_ / "tasks.log");
   EXPECT_TRUE(std::regex_search(list, std::regex(R"(rock/fit/1\s+ok\s+frames 2:4\s+after rock/shape)")))
       << list;

@@ -27,9 +27,9 @@ TEST(BatchSlurmTest, ArrayJobsWithResubmissionGiveTheLocalOutputs) {
   const fs::path local = WritePlan(dir, session, "plan-local", dir / "out-local");
   const fs::path slurm = WritePlan(dir, session, "plan-slurm", dir / "out-slurm");
 
-  ASSERT_EQ(Run({"batch", local.string(), "--json", "--quiet"}, dir / "local.log"), 0)
+  ASSERT_EQ(RunChild({"batch", local.string(), "--json", "--quiet"}, dir / "local.log"), 0)
       << ReadText(dir / "local.log");
-  ASSERT_EQ(Run({"batch", slurm.string(), "--executor", "slurm", "--json"}, dir / "slurm.log",
+  ASSERT_EQ(RunChild({"batch", slurm.string(), "--executor", "slurm", "--json"}, dir / "slurm.log",
                 {"FOOTSCAN_BATCH_FAIL_ONCE=rock/fit/1"}),
             0)
       << ReadText(dir / "slurm.log");

@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 inline fs::path Footscan() { return fs::path(FOOTSCAN_BINARY_DIR) / "bin" / "footscan"; }
 
 // Starts footscan with `args` (stdout and stderr to `log`) and extra environment entries.
-inline pid_t Spawn(const std::vector<std::string>& args, const fs::path& log,
+inline pid_t SpawnChild(const std::vector<std::string>& args, const fs::path& log,
                    const std::vector<std::string>& env = {}) {
   const pid_t pid = ::fork();
   if (pid == 0) {
@@ -49,15 +49,15 @@ inline pid_t Spawn(const std::vector<std::string>& args, const fs::path& log,
   return pid;
 }
 
-inline int Wait(pid_t pid) {
+inline int WaitChild(pid_t pid) {
   int status = 0;
   ::waitpid(pid, &status, 0);
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
-inline int Run(const std::vector<std::string>& args, const fs::path& log,
+inline int RunChild(const std::vector<std::string>& args, const fs::path& log,
                const std::vector<std::string>& env = {}) {
-  return Wait(Spawn(args, log, env));
+  return WaitChild(SpawnChild(args, log, env));
 }
 
 inline std::string ReadText(const fs::path& path) {
@@ -81,7 +81,7 @@ inline fs::path MakeSession(const fs::path& dir) {
   "motion": {"type": "rocking", "seed": 2, "start_s": 0.25, "frames": 4}
 })");
   fs::remove_all(session);
-  const int code = Run({"sim", "record", (dir / "scene.json").string(), "-o", session.string(),
+  const int code = RunChild({"sim", "record", (dir / "scene.json").string(), "-o", session.string(),
                         "--quiet"},
                        dir / "sim-record.log");
   EXPECT_EQ(code, 0) << ReadText(dir / "sim-record.log");

@@ -45,7 +45,7 @@ BatchSummary RunLocalBatch(const BatchPlan& plan, const LocalExecutorOptions& op
     for (const BatchTask& task : graph.tasks) {
       if (task.kind == kind) stage.push_back(&task);
     }
-    ParallelFor(0, stage.size(), [&](size_t i) {
+    auto run_task = [&](size_t i) {
       const BatchTask& task = *stage[i];
       TaskRunInfo info;
       bool ok = false;
@@ -75,7 +75,15 @@ BatchSummary RunLocalBatch(const BatchPlan& plan, const LocalExecutorOptions& op
       runs[task.id] = info;
       progress.SetStatus(task.id);
       progress.Advance();
-    });
+    };
+    // Reconstruction tasks one at a time (each runs frames_in_flight framesets and parallel
+    // loops inside; two ReconstructSession calls in one process at once are not supported),
+    // the fit stages' tasks in parallel (each chunk tracks serially inside).
+    if (kind == TaskKind::kRecon) {
+      for (size_t i = 0; i < stage.size(); ++i) run_task(i);
+    } else {
+      ParallelFor(0, stage.size(), run_task);
+    }
   }
   progress.Finish();
   const double seconds =

@@ -1,6 +1,7 @@
 // The local executor (docs/batch.md): every task of a plan on this machine, stage by stage
-// (all sessions' recon chunks, then the shape estimates, the fit chunks, the fit summaries),
-// the tasks of a stage in parallel on the process's thread pool (core/parallel.h). Resumable:
+// (all sessions' recon chunks, then the shape estimates, the fit chunks, the fit summaries):
+// recon tasks one after the other, each parallel inside (frames_in_flight framesets and
+// parallel stages), the other stages' tasks in parallel on the thread pool. Resumable:
 // a task whose record says "ok" is skipped and a task interrupted by a crash or Ctrl-C resumes
 // frame by frame. A failed task is retried up to plan.executor.retries times; the tasks that
 // depend on one that still failed are not run. One progress bar over all tasks; the summary is

@@ -95,8 +95,7 @@ class SlurmRun {
 
  private:
   void Event(const std::string& text) const {
-    FOOTSCAN_LOG_INFO("pipeline", "{}", text);
-    if (!options_.quiet) std::cerr << "batch/slurm: " << text << "\n";
+    FOOTSCAN_LOG_INFO("pipeline", "slurm: {}", text);
   }
   void BuildStages();
   void CancelPrevious();

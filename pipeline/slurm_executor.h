@@ -19,7 +19,6 @@ namespace footscan {
 
 struct SlurmExecutorOptions {
   std::string footscan_binary;  // the command the tasks run (empty: this executable)
-  bool quiet = false;           // no event lines on stderr
 };
 
 // Throws FailedPrecondition when sbatch is missing or Slurm does not answer.

@@ -53,7 +53,6 @@ void RunBatch(const BatchArgs& args, const GlobalOptions& global) {
   const BatchPlan plan = ReadBatchPlan(args.plan);
   if (args.executor == "slurm") {
     SlurmExecutorOptions options;
-    options.quiet = global.quiet || global.json;
     Report(RunSlurmBatch(plan, options), global);
     return;
   }
