@@ -1,19 +1,28 @@
 // `footscan calibrate --images ...` end to end in-process on OpenCV's stereo chessboard images,
 // and `footscan calibrate SESSION` on a small rendered session: the rig, the report folder and
 // the exports are written; with a board that is in no image the command fails and writes
-// nothing (no rig file, no report, no temporary).
+// nothing (no rig file, no report, no temporary). A calibration SIGKILLed after its first
+// cached detections and started again resumes and writes the same rig as an uninterrupted run
+// (issue 13).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "calib/board.h"
 #include "calib/calibrate_session_test_util.h"
 #include "calib/rig_io.h"
+#include "core/file_util.h"
+#include "core/json_io.h"
 #include "tools/command_registry.h"
 
 namespace footscan {
@@ -156,6 +165,89 @@ TEST(CmdCalibrateTest, NeedsASessionOrImages) {
   const std::filesystem::path board = WriteBoard(folder, 10, 7);
   EXPECT_NE(RunCommand({"calibrate", "--board", board.string(), "-o", (folder / "rig.json").string()}), 0);
   EXPECT_FALSE(std::filesystem::exists(folder / "rig.json"));
+}
+
+// The footscan binary of this build tree, started as a child process (stdout and stderr to
+// `log`); returns its pid.
+pid_t SpawnFootscan(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  const std::string binary = std::string(FOOTSCAN_BINARY_DIR) + "/bin/footscan";
+  std::vector<std::string> all = {binary};
+  all.insert(all.end(), args.begin(), args.end());
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (std::string& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    FILE* out = std::freopen(log.c_str(), "w", stdout);
+    if (out != nullptr) ::dup2(::fileno(stdout), 2);
+    ::execv(binary.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+int WaitFor(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WEXITSTATUS(status);
+}
+
+int CountDetectionFiles(const std::filesystem::path& cache) {
+  int count = 0;
+  std::error_code error;
+  for (auto it = std::filesystem::directory_iterator(cache, error);
+       !error && it != std::filesystem::directory_iterator(); it.increment(error)) {
+    const std::string name = it->path().filename().string();
+    count += name != "board.json" && name.size() == 11 && name.ends_with(".json");
+  }
+  return count;
+}
+
+// Issue 13: `footscan calibrate` SIGKILLed once its first framesets' detections are cached,
+// then started again, resumes from the cache and writes the same rig file as an uninterrupted
+// run, byte for byte (the detections are stored with round-trip precision and the bundle
+// adjustment is deterministic for the same detections on one thread).
+TEST(CmdCalibrateTest, KilledAndRestartedCalibrationEqualsUninterruptedRun) {
+  const std::filesystem::path folder = TempFolder("killed");
+  const BoardDefinition board = testing::SessionTestBoard();
+  SaveBoardFile(folder / "board.json", {board});
+  testing::WriteBoardSession(folder / "session", testing::SessionTestRig(), board,
+                             testing::SessionTestPoses(board, 60, 5));
+  const std::string session = (folder / "session").string();
+  const std::string board_file = (folder / "board.json").string();
+  ASSERT_EQ(RunCommand({"--threads", "1", "--quiet", "calibrate", session, "--board", board_file,
+                        "-o", (folder / "a.json").string()}),
+            0);
+
+  const std::filesystem::path cache = folder / "b_report" / "detections";
+  const pid_t pid = SpawnFootscan({"--threads", "1", "--quiet", "calibrate", session, "--board",
+                                   board_file, "-o", (folder / "b.json").string()},
+                                  folder / "b1.log");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (CountDetectionFiles(cache) < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  ASSERT_EQ(WaitFor(pid), 128 + SIGKILL) << ReadFileToString(folder / "b1.log");
+  const int cached = CountDetectionFiles(cache);
+  EXPECT_GE(cached, 2);
+  EXPECT_LT(cached, 60) << "the calibration finished detecting before it was killed";
+  EXPECT_FALSE(std::filesystem::exists(folder / "b.json"));
+  // Every file in the cache is complete (atomic writes): each parses.
+  for (const auto& entry : std::filesystem::directory_iterator(cache)) {
+    EXPECT_NO_THROW(ReadJsonFile(entry.path())) << entry.path();
+  }
+
+  std::string out;
+  ASSERT_EQ(RunCommand({"--threads", "1", "--json", "calibrate", session, "--board", board_file,
+                        "-o", (folder / "b.json").string()},
+                       &out),
+            0);
+  const nlohmann::json json = nlohmann::json::parse(out);
+  EXPECT_GE(json.at("num_cached_framesets").get<int>(), cached);
+  EXPECT_EQ(json.at("num_images").get<int>(), 120);
+  EXPECT_EQ(ReadFileToString(folder / "b.json"), ReadFileToString(folder / "a.json"));
 }
 
 }  // namespace
