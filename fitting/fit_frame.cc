@@ -113,16 +113,23 @@ FrameFit FootFitter::FitDeformer(const PreparedScan& scan, const FrameFit& linea
   if (!deformer_.network) throw InvalidArgument("FootFitter::FitDeformer: no deformer");
   // Offsets from the current pose and contact, then a refit of pose and placement with the
   // shape fixed (the network was trained on the linear fits' shapes).
+  // The contact vector is the labelling rule's on the linear (offset-free) model at the
+  // current pose, as in the training samples (docs/fitting.md: the rule is calibrated for the
+  // linear model, whose sole sinks below the glass where the real one is pressed flat).
   FrameFit current = linear;
+  std::vector<uint8_t> contact = linear.contact;
   double seconds = linear.seconds;
   for (int k = 0; k < options_.deformer_iterations; ++k) {
-    const VertexMatrix offsets = PredictRestOffsets(deformer_, current.params, current.contact);
+    const VertexMatrix offsets = PredictRestOffsets(deformer_, current.params, contact);
     std::vector<FrameFit> fits = FitFrames({&scan}, {current.params}, previous, false, &offsets,
                                            options_.deformer_outer_iterations);
     seconds += fits[0].seconds;
     current = std::move(fits[0]);
     current.rest_offsets = offsets;
+    contact = TransferContact(FootWorldVertices(*evaluator_, current.params), scan.vertices,
+                              scan.contact.labels, options_.contact);
   }
+  current.contact = contact;
   current.seconds = seconds;
   current.linear = std::make_shared<const FrameFit>(linear);
   return current;
