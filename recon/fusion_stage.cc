@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/logging.h"
 #include "core/options.h"
+#include "recon/mesh_cap.h"
 
 namespace footscan {
 
@@ -18,6 +19,12 @@ void FusionOptions::Check() const {
             "must be 1 or 2");
   marching.Check();
   cleanup.Check();
+  if (!std::isnan(cap_height_m)) {
+    OptionChecker("FusionOptions")
+        .That("cap_height_m", cap_height_m,
+              cap_height_m > tsdf.bounds_min.z() && cap_height_m <= tsdf.bounds_max.z(),
+              "must lie in the scan volume (tsdf.bounds_min.z, tsdf.bounds_max.z] or be NaN");
+  }
 }
 
 std::string FusionSummary::BriefReport() const {
@@ -30,9 +37,9 @@ std::string FusionSummary::BriefReport() const {
 }
 
 std::string FusionSummary::FullReport() const {
-  return fmt::format("{}\n  {}\n  {}, {} triangles skipped\n  {}", BriefReport(),
-                     tsdf.BriefReport(), marching.BriefReport(), skipped_faces,
-                     cleanup.BriefReport());
+  return fmt::format("{}\n  {}\n  {}, {} triangles skipped, {} cut and {} removed at the cap\n  {}",
+                     BriefReport(), tsdf.BriefReport(), marching.BriefReport(), skipped_faces,
+                     cut_faces, removed_above_cap, cleanup.BriefReport());
 }
 
 void CheckDepthMapsAgainstRig(const Rig& rig, const std::vector<DepthMap>& depth_maps) {
@@ -75,6 +82,13 @@ FusionResult FuseDepthMaps(const Rig& rig, const std::vector<DepthMap>& depth_ma
   fused.volume = TsdfVolume();  // release the volume before meshing
   s.marching = surface.summary;
   const auto t_build = std::chrono::steady_clock::now();
+  if (!std::isnan(options.cap_height_m)) {
+    CutMesh cut = CutMeshAbove(surface.vertices, surface.faces, options.cap_height_m);
+    surface.vertices = std::move(cut.vertices);
+    surface.faces = std::move(cut.faces);
+    s.cut_faces = cut.cut_faces;
+    s.removed_above_cap = cut.removed_faces;
+  }
   BuiltMesh built = BuildMesh(surface.vertices, surface.faces);
   s.skipped_faces = built.skipped_faces;
   const double build_seconds =
@@ -82,6 +96,7 @@ FusionResult FuseDepthMaps(const Rig& rig, const std::vector<DepthMap>& depth_ma
   s.marching.seconds += build_seconds;
   MeshCleanupOptions cleanup = options.cleanup;
   cleanup.glass_z_m = 0.0;
+  cleanup.cap_height_m = options.cap_height_m;
   CleanedMesh cleaned = CleanupMesh(std::move(built.mesh), cleanup);
   s.cleanup = cleaned.summary;
   result.mesh = std::move(cleaned.mesh);

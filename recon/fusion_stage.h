@@ -10,6 +10,7 @@
 // The COLMAP backend (recon/colmap_backend.h) takes the same input and returns the same result.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,9 @@ struct FusionOptions {
                                    // (2: 4x fewer triangles, decimation 6x faster), {1, 2}
   MarchingCubesOptions marching;   // weight below which a voxel counts as unobserved
   MeshCleanupOptions cleanup;      // components, holes, decimation, glass clamp
+  double cap_height_m = std::numeric_limits<double>::quiet_NaN();  // cut the mesh at this
+                                   // world z and close the cut with a flat cap (the top of the
+                                   // scan volume, where the leg leaves it), metres; NaN: no cut
   void Check() const;
 };
 
@@ -36,6 +40,8 @@ struct FusionSummary {
   TsdfSummary tsdf;
   MarchingCubesSummary marching;
   size_t skipped_faces = 0;  // marching triangles OpenMesh could not add (non-manifold)
+  size_t cut_faces = 0;      // triangles split by the cap plane (0 without a cap)
+  size_t removed_above_cap = 0;  // triangles above it
   MeshCleanupSummary cleanup;
   double seconds = 0.0;      // the whole stage
   bool watertight() const { return cleanup.boundary_loops == 0; }

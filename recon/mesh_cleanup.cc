@@ -8,9 +8,11 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
 #include <vector>
 
 #include "core/options.h"
+#include "recon/mesh_cap.h"
 
 namespace footscan {
 namespace {
@@ -148,9 +150,11 @@ void MeshCleanupOptions::Check() const {
 
 std::string MeshCleanupSummary::BriefReport() const {
   return fmt::format(
-      "cleanup: {} -> {} faces ({} components, {} faces dropped, {} holes filled, {} boundary "
-      "loops left, {} vertices clamped to the glass) in {:.3f} s (decimation {:.3f} s)",
-      input_faces, output_faces, components, removed_faces, holes_filled, boundary_loops,
+      "cleanup: {} -> {} faces ({} components, {} faces dropped, {} caps ({:.1f} cm2), {} holes "
+      "filled, {} boundary loops left, {} vertices clamped to the glass) in {:.3f} s "
+      "(decimation {:.3f} s)",
+      input_faces, output_faces, components, removed_faces, caps, 1e4 * cap_area_m2,
+      holes_filled, boundary_loops,
       clamped_vertices, seconds, decimate_seconds);
 }
 
@@ -162,6 +166,11 @@ CleanedMesh CleanupMesh(TriMesh mesh, const MeshCleanupOptions& options) {
   s.input_vertices = mesh.n_vertices();
   s.input_faces = mesh.n_faces();
   if (options.keep_largest_component) s.removed_faces = KeepLargestComponent(mesh, s.components);
+  if (!std::isnan(options.cap_height_m)) {
+    const CapSummary caps = CapPlanarLoops(mesh, options.cap_height_m);
+    s.caps = caps.loops_capped;
+    s.cap_area_m2 = caps.area_m2;
+  }
   if (options.max_hole_edges > 0) s.holes_filled = FillSmallHoles(mesh, options.max_hole_edges);
   const auto t_decimate = std::chrono::steady_clock::now();
   Decimate(mesh, options);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <string>
 
 #include "core/mesh.h"
@@ -13,6 +14,9 @@ namespace footscan {
 
 struct MeshCleanupOptions {
   bool keep_largest_component = true;  // drop every other connected component
+  double cap_height_m = std::numeric_limits<double>::quiet_NaN();  // close the border loops
+                                // lying in the plane z = cap_height_m (a cut made by
+                                // CutMeshAbove, recon/mesh_cap.h) with flat caps; NaN: none
   size_t max_hole_edges = 200;  // fill boundary loops of at most this many edges, 0 = none
   size_t target_faces = 80000;  // decimate to this many faces, 0 = keep all
   double max_normal_flip_deg = 60.0;  // collapses may not turn a face normal more, (0, 180]
@@ -26,6 +30,8 @@ struct MeshCleanupSummary {
   size_t input_faces = 0;
   size_t components = 0;         // connected components found
   size_t removed_faces = 0;      // in components other than the largest
+  size_t caps = 0;               // border loops closed in the cap plane
+  double cap_area_m2 = 0.0;
   size_t holes_filled = 0;
   size_t boundary_loops = 0;     // left open at the end (0 = watertight)
   size_t clamped_vertices = 0;   // moved up onto the glass top

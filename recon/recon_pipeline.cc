@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <set>
 
 #include "core/error.h"
 #include "core/logging.h"
+#include "core/options.h"
 #include "core/parallel.h"
 
 namespace footscan {
@@ -74,6 +76,13 @@ std::optional<ReconBackend> ParseReconBackend(std::string_view name) {
 
 void ReconOptions::Check() const {
   volume.Check();
+  if (!std::isnan(cap_height_m)) {
+    OptionChecker("ReconOptions")
+        .That("cap_height_m", cap_height_m,
+              cap_height_m > volume.min.z() && cap_height_m <= volume.max.z(),
+              fmt::format("must lie in the scan volume's height ({}, {}] m or be NaN",
+                          volume.min.z(), volume.max.z()));
+  }
   masks.Check();
   DepthOptions().Check();
   fusion.Check();
@@ -92,6 +101,7 @@ FusionOptions ReconOptions::FusionOptionsFor(const Rig& rig) const {
   options.tsdf.bounds_max = volume.max;
   options.tsdf.glass_floor = rig.plate.has_value();
   options.cleanup.clamp_to_glass = rig.plate.has_value();
+  options.cap_height_m = cap_height_m;
   return options;
 }
 
@@ -116,6 +126,7 @@ nlohmann::json FramesetReconSummary::ToJson() const {
           {"num_vertices", num_vertices},
           {"num_faces", num_faces},
           {"watertight", watertight},
+          {"cap_height_m", std::isnan(cap_height_m) ? nlohmann::json() : nlohmann::json(cap_height_m)},
           {"seconds",
            {{"masks", masks_seconds},
             {"depth", depth_seconds},
@@ -143,6 +154,10 @@ FramesetReconSummary FramesetReconSummary::FromJson(const JsonReader& json) {
   s.num_vertices = json.Get<size_t>("num_vertices");
   s.num_faces = json.Get<size_t>("num_faces");
   s.watertight = json.Get<bool>("watertight");
+  // Absent in records written before the cap existed; null when made without one.
+  if (json.Has("cap_height_m") && !json.value().at("cap_height_m").is_null()) {
+    s.cap_height_m = json.Get<double>("cap_height_m");
+  }
   const JsonReader seconds = json.Object("seconds");
   s.masks_seconds = seconds.Get<double>("masks");
   s.depth_seconds = seconds.Get<double>("depth");
@@ -215,11 +230,13 @@ FramesetRecon ReconPipeline::Reconstruct(const std::vector<CameraImage>& images,
   }
 
   // Fusion, meshing, cleanup.
-  FusionResult fused = FuseDepthMaps(rig_, depth.depth_maps, options_.FusionOptionsFor(rig_));
+  const FusionOptions fused_options = options_.FusionOptionsFor(rig_);
+  FusionResult fused = FuseDepthMaps(rig_, depth.depth_maps, fused_options);
   s.fusion_seconds = fused.summary.tsdf.seconds;
   s.meshing_seconds = fused.summary.marching.seconds;
   s.cleanup_seconds = fused.summary.cleanup.seconds;
   s.watertight = fused.summary.watertight();
+  s.cap_height_m = fused_options.cap_height_m;
   result.mesh = std::move(fused.mesh);
   s.num_vertices = result.mesh.n_vertices();
   s.num_faces = result.mesh.n_faces();

@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -48,6 +49,12 @@ struct ReconOptions {
   ScanVolume volume;       // where the foot can be, world, metres: bounds the disparity
                            // search and the TSDF (depth.rectification.volume and
                            // fusion.tsdf.bounds_* are set from it)
+  double cap_height_m = 0.09;  // the mesh is cut at this world z and the cut closed with a
+                           // flat cap (a watertight foot and ankle): below the top of the
+                           // SUPR-Foot model (about 0.1 m above the glass; the simulated
+                           // foot's top edge lies at 0.098-0.111 m over the rocking sequence),
+                           // metres, (volume.min.z, volume.max.z]; NaN: no cut (the mesh ends
+                           // where the views do, open)
   bool use_masks = true;   // restrict matching to the foreground masks
   ForegroundMaskOptions masks;
   DepthStageOptions depth;  // stereo and consistency (volume and refraction: see above)
@@ -79,6 +86,8 @@ struct FramesetReconSummary {
   size_t num_vertices = 0;
   size_t num_faces = 0;
   bool watertight = false;
+  double cap_height_m = std::numeric_limits<double>::quiet_NaN();  // world z of the top cap
+                                   // (ReconOptions::cap_top), NaN without one
   double masks_seconds = 0.0;
   double depth_seconds = 0.0;        // stereo of all pods (in parallel)
   double consistency_seconds = 0.0;

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -73,6 +74,8 @@ void RemoveStaleTemporaries(const std::filesystem::path& frames_dir) {
   }
 }
 
+bool SameCap(double a, double b) { return std::isnan(a) ? std::isnan(b) : a == b; }
+
 // The record of a frame an earlier run finished, if it may be kept.
 std::optional<ReconFrameRecord> FinishedRecord(const std::filesystem::path& frames_dir,
                                           frameset_id_t frameset, const ReconOptions& options) {
@@ -82,6 +85,7 @@ std::optional<ReconFrameRecord> FinishedRecord(const std::filesystem::path& fram
     ReconFrameRecord record = ReadReconFrameRecord(path);
     if (record.status != ReconFrameStatus::kOk || record.summary.backend != options.backend ||
         record.summary.refraction != options.refraction ||
+        !SameCap(record.summary.cap_height_m, options.cap_height_m) ||
         record.frameset != frameset || !std::filesystem::exists(frames_dir / record.mesh_file)) {
       return std::nullopt;
     }

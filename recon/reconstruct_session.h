@@ -15,7 +15,7 @@
 //
 // Resumable: a frame's mesh and then its record are written atomically (temporary + rename),
 // so a crash or Ctrl-C loses only the frames in flight; a later run skips every frame whose
-// record says "ok" with the same backend and refraction setting and whose mesh exists, and
+// record says "ok" with the same backend, refraction setting and cap height and whose mesh exists, and
 // recomputes the rest (failed frames included). A per-frame failure (an image of a camera the
 // rig has not calibrated, an empty frameset, no foreground, no depth) is recorded and the
 // other frames are still done.

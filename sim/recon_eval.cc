@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <map>
 #include <random>
 
@@ -11,6 +13,7 @@
 #include "core/mesh_io.h"
 #include "core/options.h"
 #include "core/parallel.h"
+#include "recon/mesh_cap.h"
 #include "recon/mesh_distance.h"
 #include "recon/reconstruct_session.h"
 
@@ -129,6 +132,39 @@ std::vector<double> Pool(const std::vector<const FrameEvalSamples*>& frames,
   return pooled;
 }
 
+// The samples of every frame split by height (the bands of the first frame's options).
+std::vector<HeightBandStats> HeightBands(const std::vector<const FrameEvalSamples*>& frames) {
+  std::vector<HeightBandStats> bands;
+  if (frames.empty() || frames.front()->height_bands_m.size() < 2) return bands;
+  const std::vector<double>& edges = frames.front()->height_bands_m;
+  const double threshold = frames.front()->completeness_threshold_m;
+  for (size_t b = 0; b + 1 < edges.size(); ++b) {
+    std::vector<double> accuracy, coverage;
+    for (const FrameEvalSamples* frame : frames) {
+      for (size_t i = 0; i < frame->scan_z.size(); ++i) {
+        if (frame->scan_z[i] >= edges[b] && frame->scan_z[i] < edges[b + 1]) {
+          accuracy.push_back(frame->scan_to_truth[i]);
+        }
+      }
+      for (size_t i = 0; i < frame->truth_z.size(); ++i) {
+        if (frame->truth_z[i] >= edges[b] && frame->truth_z[i] < edges[b + 1]) {
+          coverage.push_back(frame->truth_to_scan[i]);
+        }
+      }
+    }
+    HeightBandStats band;
+    band.z_min_mm = 1e3 * edges[b];
+    band.z_max_mm = 1e3 * edges[b + 1];
+    band.num_scan_samples = accuracy.size();
+    band.num_truth_samples = coverage.size();
+    band.accuracy_median_mm = 1e3 * Percentile(accuracy, 0.5);
+    band.accuracy_p95_mm = 1e3 * Percentile(accuracy, 0.95);
+    band.completeness = ShareWithin(coverage, threshold);
+    bands.push_back(band);
+  }
+  return bands;
+}
+
 }  // namespace
 
 void ReconEvalOptions::Check() const {
@@ -137,10 +173,26 @@ void ReconEvalOptions::Check() const {
   check.Greater("completeness_threshold_m", completeness_threshold_m, 0.0);
   check.Greater("sole_max_height_m", sole_max_height_m, 0.0);
   check.InRange("sole_max_normal_z", sole_max_normal_z, -1.0, 0.0);
+  check.That("height_bands_m", height_bands_m.size(),
+             height_bands_m.size() != 1 &&
+                 std::is_sorted(height_bands_m.begin(), height_bands_m.end(),
+                                std::less_equal<double>()),
+             "must be empty or at least 2 strictly increasing heights");
+}
+
+TriMesh TruthBelow(const TruthFrameset& truth, double height_m) {
+  const CutMesh cut = CutMeshAbove(truth.fine_vertices, truth.fine_faces, height_m);
+  if (cut.faces.rows() == 0) {
+    throw InvalidArgument(fmt::format("TruthBelow: nothing of the truth of frameset {} lies "
+                                      "below z = {} m", truth.frameset, height_m));
+  }
+  TriMesh mesh = MeshFromArrays(cut.vertices, cut.faces);
+  CapPlanarLoops(mesh, height_m);
+  return mesh;
 }
 
 FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
-                              const ReconEvalOptions& options) {
+                              const ReconEvalOptions& options, double truth_cut_height_m) {
   options.Check();
   if (truth.fine_vertices.rows() == 0 || truth.fine_faces.rows() == 0) {
     throw InvalidArgument(fmt::format("EvaluateScan: the truth of frameset {} has no mesh",
@@ -150,18 +202,28 @@ FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
     throw InvalidArgument(fmt::format("EvaluateScan: the scan of frameset {} has no faces",
                                       truth.frameset));
   }
-  const MeshDistanceQuery truth_surface(truth.fine_vertices, truth.fine_faces);
+  VertexMatrix truth_vertices = truth.fine_vertices;
+  FaceMatrix truth_faces = truth.fine_faces;
+  if (!std::isnan(truth_cut_height_m)) {
+    const TriMesh below = TruthBelow(truth, truth_cut_height_m);
+    truth_vertices = MeshVertices(below);
+    truth_faces = MeshFaces(below);
+  }
+  const MeshDistanceQuery truth_surface(truth_vertices, truth_faces);
   const MeshDistanceQuery scan_surface(scan);
   FrameEvalSamples result;
   result.completeness_threshold_m = options.completeness_threshold_m;
+  result.height_bands_m = options.height_bands_m;
 
   const SurfaceSamples scan_samples =
       SampleSurface(MeshVertices(scan), MeshFaces(scan), options.sample_spacing_m, options.seed);
   result.scan_to_truth = Distances(scan_samples.points, ClosestPoints(truth_surface, scan_samples.points));
 
-  const SurfaceSamples truth_samples = SampleSurface(truth.fine_vertices, truth.fine_faces,
+  const SurfaceSamples truth_samples = SampleSurface(truth_vertices, truth_faces,
                                                      options.sample_spacing_m, options.seed + 1);
   result.truth_to_scan = Distances(truth_samples.points, ClosestPoints(scan_surface, truth_samples.points));
+  for (const Eigen::Vector3d& p : scan_samples.points) result.scan_z.push_back(static_cast<float>(p.z()));
+  for (const Eigen::Vector3d& p : truth_samples.points) result.truth_z.push_back(static_cast<float>(p.z()));
   for (size_t i = 0; i < truth_samples.points.size(); ++i) {
     if (truth_samples.points[i].z() < options.sole_max_height_m &&
         truth_samples.normals[i].z() <= options.sole_max_normal_z) {
@@ -200,8 +262,27 @@ ReconEvalStats ReconEvalStats::From(const std::vector<const FrameEvalSamples*>& 
   stats.contact_height_p95_mm = 1e3 * Percentile(abs_height, 0.95);
   stats.contact_height_max_mm = 1e3 * Percentile(abs_height, 1.0);
   stats.contact_height_mean_mm = 1e3 * Mean(height);
+  stats.height_bands = HeightBands(frames);
   return stats;
 }
+
+namespace {
+
+nlohmann::json BandsJson(const std::vector<HeightBandStats>& bands) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const HeightBandStats& b : bands) {
+    list.push_back({{"z_min_mm", b.z_min_mm},
+                    {"z_max_mm", b.z_max_mm},
+                    {"num_scan_samples", b.num_scan_samples},
+                    {"num_truth_samples", b.num_truth_samples},
+                    {"accuracy_median_mm", b.accuracy_median_mm},
+                    {"accuracy_p95_mm", b.accuracy_p95_mm},
+                    {"completeness", b.completeness}});
+  }
+  return list;
+}
+
+}  // namespace
 
 nlohmann::json ReconEvalStats::ToJson() const {
   return {{"num_scan_samples", num_scan_samples},
@@ -217,7 +298,8 @@ nlohmann::json ReconEvalStats::ToJson() const {
           {"contact_height_median_mm", contact_height_median_mm},
           {"contact_height_p95_mm", contact_height_p95_mm},
           {"contact_height_max_mm", contact_height_max_mm},
-          {"contact_height_mean_mm", contact_height_mean_mm}};
+          {"contact_height_mean_mm", contact_height_mean_mm},
+          {"height_bands", BandsJson(height_bands)}};
 }
 
 nlohmann::json ReconEval::ToJson() const {
@@ -225,6 +307,9 @@ nlohmann::json ReconEval::ToJson() const {
   for (const FrameEval& frame : frames) {
     nlohmann::json entry = frame.stats.ToJson();
     entry["frameset"] = frame.frameset;
+    entry["truth_cut_height_m"] = std::isnan(frame.truth_cut_height_m)
+                                      ? nlohmann::json()
+                                      : nlohmann::json(frame.truth_cut_height_m);
     frame_list.push_back(entry);
   }
   return {{"overall", overall.ToJson()},
@@ -246,6 +331,15 @@ std::string ReconEval::Report() const {
   };
   for (const FrameEval& frame : frames) text += row(fmt::format("{:06d}", frame.frameset), frame.stats);
   text += row("all", overall);
+  if (!overall.height_bands.empty()) {
+    text += fmt::format("\n{:>17}  {:>9} {:>10} {:>10}  {:>9} {:>9}\n", "height mm", "scan",
+                        "acc med", "acc p95", "truth", "complete");
+    for (const HeightBandStats& b : overall.height_bands) {
+      text += fmt::format("{:>7.0f} - {:>7.0f}  {:>9} {:>10.3f} {:>10.3f}  {:>9} {:>9.2f}\n",
+                          b.z_min_mm, b.z_max_mm, b.num_scan_samples, b.accuracy_median_mm,
+                          b.accuracy_p95_mm, b.num_truth_samples, 100.0 * b.completeness);
+    }
+  }
   if (num_failed_frames > 0) text += fmt::format("{} frames failed to reconstruct\n", num_failed_frames);
   if (!frames_without_truth.empty()) {
     text += fmt::format("{} frames have no truth\n", frames_without_truth.size());
@@ -279,8 +373,10 @@ ReconEval EvaluateReconOutput(const std::filesystem::path& recon_dir,
       continue;
     }
     const TriMesh scan = ReadMesh(recon_dir / "frames" / record.mesh_file);
-    samples.push_back(EvaluateScan(scan, *found->second, options));
-    eval.frames.push_back({record.frameset, {}});
+    const double cut = options.cut_truth_at_cap ? record.summary.cap_height_m
+                                                : std::numeric_limits<double>::quiet_NaN();
+    samples.push_back(EvaluateScan(scan, *found->second, options, cut));
+    eval.frames.push_back({record.frameset, cut, {}});
   }
   std::vector<const FrameEvalSamples*> all;
   for (size_t i = 0; i < samples.size(); ++i) {

@@ -14,6 +14,11 @@
 //                 up from below the glass finds the scan's lowest surface (where it finds none,
 //                 the scan point closest to the vertex); median, 95th percentile and max of |z|
 //                 and the mean signed z, mm. Distances are exact (recon/mesh_distance.h).
+//   cut           a scan cut at the top of the scan volume and capped there (its record's
+//                 cap_height_m) is compared with the truth cut and capped at the same height:
+//                 the leg above the scan volume is not the scan's to cover, and the flat cap
+//                 is compared with the flat cut of the truth.
+//   height bands  accuracy and completeness of the samples between given heights.
 // Statistics over several frames pool the samples of all frames (so frames weigh by area).
 // docs/reconstruction.md describes the definitions and the measured figures.
 #pragma once
@@ -21,6 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -36,6 +42,11 @@ struct ReconEvalOptions {
   double sole_max_height_m = 0.020;         // sole: below this height, metres, > 0
   double sole_max_normal_z = -0.5;          // sole: outward normal z at most this, [-1, 0]
   uint64_t seed = 1;                        // sample positions (deterministic)
+  bool cut_truth_at_cap = true;  // a scan cut and capped at a height (its record's
+                                 // cap_height_m) is compared with the truth cut and capped at
+                                 // the same height (recon/mesh_cap.h)
+  std::vector<double> height_bands_m = {0.0, 0.005, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25};
+                                 // edges of the breakdown by height, metres, increasing
 
   void Check() const;  // throws InvalidArgument naming the field
 };
@@ -47,6 +58,20 @@ struct FrameEvalSamples {
   std::vector<double> truth_to_scan;       // one per true-surface sample
   std::vector<double> sole_truth_to_scan;  // the sole's subset
   std::vector<double> contact_height;      // signed z of the scan at each true contact vertex
+  std::vector<float> scan_z;               // height of each scan sample, metres
+  std::vector<float> truth_z;              // height of each true-surface sample, metres
+  std::vector<double> height_bands_m;      // from the options
+};
+
+// Accuracy and completeness of the samples between two heights (where the error is).
+struct HeightBandStats {
+  double z_min_mm = 0.0;
+  double z_max_mm = 0.0;
+  size_t num_scan_samples = 0;
+  size_t num_truth_samples = 0;
+  double accuracy_median_mm = 0.0;
+  double accuracy_p95_mm = 0.0;
+  double completeness = 0.0;  // fraction in [0, 1]
 };
 
 // Statistics of one frame or of several pooled.
@@ -65,17 +90,24 @@ struct ReconEvalStats {
   double contact_height_p95_mm = 0.0;     // of |z|
   double contact_height_max_mm = 0.0;     // of |z|
   double contact_height_mean_mm = 0.0;    // signed: > 0 above the glass
+  std::vector<HeightBandStats> height_bands;  // by the height of the samples
 
   static ReconEvalStats From(const std::vector<const FrameEvalSamples*>& frames);
   nlohmann::json ToJson() const;
 };
 
-// Evaluates one scan (world frame, metres) against a frameset's truth.
+// Evaluates one scan (world frame, metres) against a frameset's truth; with a finite
+// `truth_cut_height_m` against the truth cut and capped at that height.
 FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
-                              const ReconEvalOptions& options = {});
+                              const ReconEvalOptions& options = {},
+                              double truth_cut_height_m = std::numeric_limits<double>::quiet_NaN());
+
+// The true surface below a height, the cut closed with a flat cap (as the scan's).
+TriMesh TruthBelow(const TruthFrameset& truth, double height_m);
 
 struct FrameEval {
   frameset_id_t frameset = 0;
+  double truth_cut_height_m = std::numeric_limits<double>::quiet_NaN();  // NaN: whole truth
   ReconEvalStats stats;
 };
 
@@ -86,7 +118,8 @@ struct ReconEval {
   std::vector<frameset_id_t> frames_without_truth;
 
   nlohmann::json ToJson() const;
-  std::string Report() const;  // a table for people, millimetres and percent
+  std::string Report() const;  // a table for people, millimetres and percent, and the
+                               // pooled breakdown by height
 };
 
 // Evaluates a reconstruction output folder (docs/formats.md, "Reconstruction output") against

@@ -1,4 +1,5 @@
-// `footscan reconstruct SESSION --calib RIG [--frames A:B] [--backend ours] -o OUT [--json]`
+// `footscan reconstruct SESSION --calib RIG [--frames A:B] [--backend ours] -o OUT [--json]
+//      [--cap-height-mm H | --no-cap]`
 // One mesh per frameset of a recorded session (recon/reconstruct_session.h): framesets in
 // parallel and each frameset's stages in parallel, resumable (finished frames are skipped), a
 // progress bar with ETA, per-frame failures recorded beside the meshes. Writes
@@ -10,6 +11,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -30,6 +32,8 @@ struct ReconstructArguments {
   int frames_in_flight = 2;
   bool no_refraction = false;
   bool skip_uncalibrated = false;
+  double cap_height_mm = 1e3 * ReconOptions().cap_height_m;
+  bool no_cap = false;
 };
 
 void RunReconstruct(const ReconstructArguments& args, const GlobalOptions& global) {
@@ -39,6 +43,8 @@ void RunReconstruct(const ReconstructArguments& args, const GlobalOptions& globa
   if (!backend) throw InvalidArgument(fmt::format("--backend '{}': expected ours", args.backend));
   options.recon.backend = *backend;
   options.recon.refraction = !args.no_refraction;
+  options.recon.cap_height_m =
+      args.no_cap ? std::numeric_limits<double>::quiet_NaN() : args.cap_height_mm / 1e3;
   options.frames_in_flight = args.frames_in_flight;
   options.skip_uncalibrated_cameras = args.skip_uncalibrated;
   options.progress = global.quiet || global.json ? ProgressReporter::Mode::kNever
@@ -77,6 +83,12 @@ void SetupReconstruct(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(1, 64));
   command->add_flag("--no-refraction", args->no_refraction,
                     "Treat cameras under the glass as plain pinholes (for comparisons only)");
+  command->add_option("--cap-height-mm", args->cap_height_mm,
+                      "Cut the mesh this high above the glass and close it with a flat cap")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  command->add_flag("--no-cap", args->no_cap,
+                    "Leave the mesh open where the views end (not watertight)");
   command->add_flag("--skip-uncalibrated", args->skip_uncalibrated,
                     "Leave out session cameras the rig has no calibration for");
   command->callback([args, &global] { RunReconstruct(*args, global); });
