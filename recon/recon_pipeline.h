@@ -49,7 +49,9 @@ struct ReconOptions {
   ScanVolume volume;       // where the foot can be, world, metres: bounds the disparity
                            // search and the TSDF (depth.rectification.volume and
                            // fusion.tsdf.bounds_* are set from it)
-  double cap_height_m = 0.09;  // the mesh is cut at this world z and the cut closed with a
+  double cap_height_m = std::numeric_limits<double>::quiet_NaN();  // off by default until
+                           // the side gaps are filled (docs/reconstruction.md); 0.09 for the
+                           // simulated foot. The mesh is cut at this world z and the cut closed with a
                            // flat cap (a watertight foot and ankle): below the top of the
                            // SUPR-Foot model (about 0.1 m above the glass; the simulated
                            // foot's top edge lies at 0.098-0.111 m over the rocking sequence),
