@@ -1,15 +1,17 @@
 // FramesetAdmission: when the disk falls behind, the recorder drops whole framesets, not one
 // frame here and there.
 //
-// A reconstruction needs every view of a trigger pulse; with per-frame dropping a disk 10 %
-// too slow for 12 cameras leaves almost no complete frameset (measured: 27 complete of 1,201
-// at 60 fps on a disk that took 70 % of the offered rate), although it had room for 70 % of
-// them. So the decision is taken once per pulse, by the first camera whose frame of that pulse
-// arrives: the pulse is admitted only if every live camera has a free record buffer, and one
-// buffer of each camera is then reserved for it, so the other cameras' frames of that pulse
-// find their buffer whenever they arrive. A pulse that is refused is dropped by every camera.
-// A reservation whose frame never comes (lost by the camera) is released once the pulse is
-// `window` pulses old. Frames without a pulse id (free-running cameras) are not coordinated.
+// A reconstruction needs every view of a trigger pulse; with per-frame dropping a disk 30 %
+// too slow for 12 cameras left almost no complete frameset (measured: 27 complete of 1,201
+// at 60 fps), although it had room for 70 % of them. So the decision is taken once per pulse,
+// by the first camera whose frame of that pulse arrives: the pulse is admitted only while every
+// live camera's write queue (record buffers in use) is below its high-water mark, and every
+// camera follows that decision for its own frame of the pulse. The headroom above the mark
+// (a quarter of the buffers, at least one) is left for the frames of admitted pulses that
+// other cameras deliver later, so admitted framesets are kept whole; a camera that is merely
+// late with its frames (acquisition lag, not the disk) holds no buffer and blocks nothing.
+// A follower that still finds no buffer drops its frame alone (counted as a frame drop).
+// Frames without a pulse id (free-running cameras) take a buffer while one is free.
 //
 // Thread-safe: one mutex, taken once per frame and once per buffer the writer frees.
 #pragma once
@@ -26,13 +28,14 @@ namespace footscan {
 
 class FramesetAdmission {
  public:
-  // `buffers[i]`: record buffers of camera i (all free at the start); `window`: pulses after
-  // which an unclaimed reservation is released (>= 1).
+  // `buffers[i]`: record buffers of camera i (all free at the start); `window`: decisions are
+  // remembered for this many pulses after the newest (>= 1).
   FramesetAdmission(const std::vector<size_t>& buffers, uint64_t window);
 
   enum class Verdict {
     kTake,          // take a free buffer: one is there for this frame
     kDropFrameset,  // the pulse was refused: drop the frame (the whole frameset goes)
+    kDropFrame,     // the pulse was admitted but this camera has no free buffer left
   };
   // Camera `camera` received a frame of `pulse`.
   Verdict OnFrame(size_t camera, pulse_id_t pulse);
@@ -44,21 +47,18 @@ class FramesetAdmission {
   void OnCameraLost(size_t camera);
 
   uint64_t framesets_refused() const;
-  // Buffers of `camera` neither in use nor reserved (for tests).
-  int64_t available(size_t camera) const;
+  size_t in_use(size_t camera) const;      // buffers taken and not yet written
+  size_t high_water(size_t camera) const;  // admission needs in_use <= this for every camera
 
  private:
-  struct Decision {
-    bool admitted = false;
-    std::vector<uint8_t> claimed;  // per camera: its frame of the pulse arrived
-  };
-  Decision& Decide(pulse_id_t pulse);
-  void Expire(pulse_id_t newest);
+  bool Decide(pulse_id_t pulse);
 
   mutable std::mutex mutex_;
-  std::vector<int64_t> available_;  // free buffers minus reservations not yet claimed
+  std::vector<size_t> buffers_;
+  std::vector<size_t> high_water_;
+  std::vector<size_t> in_use_;
   std::vector<uint8_t> alive_;
-  std::map<pulse_id_t, Decision> decisions_;
+  std::map<pulse_id_t, bool> decisions_;  // pulse -> admitted
   uint64_t window_;
   uint64_t refused_ = 0;
 };

@@ -189,12 +189,13 @@ void Recorder::AcquireLoop(Stream& s) {
     // The disk is behind: drop rather than stall the camera, whole framesets where the frame
     // has a pulse id (frameset_admission.h).
     const pulse_id_t pulse = frame->metadata().pulse_id;
-    const bool admitted = pulse != kInvalidId<pulse_id_t>
-                              ? admission_->OnFrame(s.slot, pulse) == FramesetAdmission::Verdict::kTake
-                              : admission_->TakeUncoordinated(s.slot);
-    if (!admitted) {
+    using Verdict = FramesetAdmission::Verdict;
+    const Verdict verdict = pulse != kInvalidId<pulse_id_t> ? admission_->OnFrame(s.slot, pulse)
+                            : admission_->TakeUncoordinated(s.slot) ? Verdict::kTake
+                                                                    : Verdict::kDropFrame;
+    if (verdict != Verdict::kTake) {
       s.queue_drops.fetch_add(1);
-      if (pulse != kInvalidId<pulse_id_t>) s.frameset_drops.fetch_add(1);
+      if (verdict == Verdict::kDropFrameset) s.frameset_drops.fetch_add(1);
       continue;
     }
     std::optional<size_t> slot;
