@@ -52,6 +52,24 @@ void InitRay(RTCRay* ray, const Eigen::Vector3d& origin, const Eigen::Vector3d& 
   ray->id = 0;
 }
 
+// Lane `lane` of a ray packet, as InitRay does for one ray.
+void SetRay16(RTCRay16* r, int lane, const Eigen::Vector3d& origin,
+              const Eigen::Vector3d& direction, double t_near, double t_far) {
+  r->org_x[lane] = static_cast<float>(origin.x());
+  r->org_y[lane] = static_cast<float>(origin.y());
+  r->org_z[lane] = static_cast<float>(origin.z());
+  r->dir_x[lane] = static_cast<float>(direction.x());
+  r->dir_y[lane] = static_cast<float>(direction.y());
+  r->dir_z[lane] = static_cast<float>(direction.z());
+  r->tnear[lane] = static_cast<float>(t_near);
+  r->tfar[lane] = std::isfinite(t_far) ? static_cast<float>(t_far)
+                                       : std::numeric_limits<float>::infinity();
+  r->mask[lane] = 0xFFFFFFFFu;
+  r->flags[lane] = 0;
+  r->time[lane] = 0.0f;
+  r->id[lane] = static_cast<unsigned>(lane);
+}
+
 }  // namespace
 
 struct EmbreeScene::Object {
@@ -69,24 +87,21 @@ void RayPacket16::Reset() {
 
 void RayPacket16::Set(int lane, const Eigen::Vector3d& origin,
                       const Eigen::Vector3d& direction, double t_near, double t_far) {
-  RTCRay16& r = rays.ray;
-  r.org_x[lane] = static_cast<float>(origin.x());
-  r.org_y[lane] = static_cast<float>(origin.y());
-  r.org_z[lane] = static_cast<float>(origin.z());
-  r.dir_x[lane] = static_cast<float>(direction.x());
-  r.dir_y[lane] = static_cast<float>(direction.y());
-  r.dir_z[lane] = static_cast<float>(direction.z());
-  r.tnear[lane] = static_cast<float>(t_near);
-  r.tfar[lane] = std::isfinite(t_far) ? static_cast<float>(t_far)
-                                      : std::numeric_limits<float>::infinity();
-  r.mask[lane] = 0xFFFFFFFFu;
-  r.flags[lane] = 0;
-  r.time[lane] = 0.0f;
-  r.id[lane] = static_cast<unsigned>(lane);
+  SetRay16(&rays.ray, lane, origin, direction, t_near, t_far);
   rays.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
   rays.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
   valid[lane] = -1;
   if (lane >= size) size = lane + 1;
+}
+
+void ShadowPacket16::Reset() {
+  for (int i = 0; i < 16; ++i) valid[i] = 0;
+}
+
+void ShadowPacket16::Set(int lane, const Eigen::Vector3d& origin,
+                         const Eigen::Vector3d& direction, double t_near, double t_far) {
+  SetRay16(&rays, lane, origin, direction, t_near, t_far);
+  valid[lane] = -1;
 }
 
 RayHit RayPacket16::Hit(int lane) const {
@@ -231,6 +246,13 @@ bool EmbreeScene::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d&
   InitRay(&ray, origin, direction, t_near, t_far);
   rtcOccluded1(rtc_scene_, &context, &ray);
   return ray.tfar < 0.0f;  // Embree sets tfar to -inf when occluded
+}
+
+void EmbreeScene::Occluded(ShadowPacket16* packet, bool coherent) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  if (coherent) context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcOccluded16(packet->valid, rtc_scene_, &context, &packet->rays);
 }
 
 SurfacePoint EmbreeScene::Surface(const RayHit& hit, const Eigen::Vector3d& point,

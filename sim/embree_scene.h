@@ -1,6 +1,6 @@
 // The scene's geometry in an Embree 3 BVH: one triangle geometry per mesh (plus the plate
 // frame), one point-sphere geometry per analytic sphere. Answers closest-hit queries (one ray
-// or a 16-ray packet) and occlusion queries, and the surface attributes at a hit (shading
+// or a 16-ray packet) and occlusion queries (one ray or a 16-ray packet), and the surface attributes at a hit (shading
 // normal, albedo, which scene object). Built once per scene (per frameset); immutable and
 // thread-safe for queries afterwards. The Scene must outlive the EmbreeScene.
 #pragma once
@@ -50,6 +50,18 @@ struct alignas(64) RayPacket16 {
   RayHit Hit(int lane) const;
 };
 
+// A packet of up to 16 occlusion rays (Embree's RTCRay16), for rtcOccluded16.
+struct alignas(64) ShadowPacket16 {
+  RTCRay16 rays;
+  int valid[16];
+  // Clears the packet to inactive rays.
+  void Reset();
+  void Set(int lane, const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+           double t_near, double t_far);
+  // After EmbreeScene::Occluded: whether the (active) ray of `lane` is blocked.
+  bool Occluded(int lane) const { return valid[lane] != 0 && rays.tfar[lane] < 0.0f; }
+};
+
 class EmbreeScene {
  public:
   // Adds the plate frame if scene.frame.enabled and `plate` is given. Throws InvalidArgument
@@ -68,6 +80,8 @@ class EmbreeScene {
   // Whether anything lies on the segment origin + t direction, t in [t_near, t_far].
   bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_near,
                 double t_far) const;
+  // Occlusion of a packet's active rays (rtcOccluded16), in place.
+  void Occluded(ShadowPacket16* packet, bool coherent = true) const;
 
   // Surface attributes at `hit`; `point` is the hit point, `ray_direction` the ray's.
   SurfacePoint Surface(const RayHit& hit, const Eigen::Vector3d& point,

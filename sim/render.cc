@@ -37,11 +37,12 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kPacketSize = 16;
+static_assert(kPacketSize <= SceneTracer::kMaxBatch);
 
 // Traces rays in 16-ray packets (rtcIntersect16): the first segments of all rays, then the
 // continuations of the rays that were refracted through the plate (a parallel slab is crossed
-// at most once). `ray(i, &origin, &direction)` makes ray i of `count`, `done(i, path)` receives
-// its path.
+// at most once). `ray(i, &origin, &direction)` makes ray i of `count`; `done(start, lanes,
+// paths)` receives the paths of rays start .. start + lanes - 1.
 template <typename MakeRay, typename Done>
 void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int count,
                     const MakeRay& ray, const Done& done) {
@@ -51,6 +52,7 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
   Eigen::Vector3d origins[kPacketSize], directions[kPacketSize];
   Eigen::Vector3d exits[kPacketSize], refracted[kPacketSize];
   bool through_glass[kPacketSize], escaped_below[kPacketSize];
+  PathHit paths[kPacketSize];
   for (int start = 0; start < count; start += kPacketSize) {
     const int lanes = std::min(kPacketSize, count - start);
     first.Reset();
@@ -81,7 +83,8 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
     }
     if (any_glass) embree.Intersect(&second, /*coherent=*/true);
     for (int lane = 0; lane < lanes; ++lane) {
-      PathHit path;
+      PathHit& path = paths[lane];
+      path = PathHit();
       if (through_glass[lane]) {
         path.hit = second.Hit(lane);
         path.direction = refracted[lane];
@@ -101,8 +104,8 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
           path.glass_passes = 1;
         }
       }
-      done(start + lane, path);
     }
+    done(start, lanes, paths);
   }
 }
 
@@ -190,12 +193,15 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
             *origin = center;
             *direction = direction_at(x, y);
           },
-          [&](int x, const PathHit& path) {
-            if (options.ground_truth || options.hit_ids) {
-              StoreGroundTruth(embree, path, x, y, options, &render);
-            }
-            if (!path.hit.hit() && path.glass_passes < 2) {
-              centre_class(y, x) = static_cast<uint8_t>(path.glass_passes);
+          [&](int start, int lanes, const PathHit* paths) {
+            for (int x = start; x < start + lanes; ++x) {
+              const PathHit& path = paths[x - start];
+              if (options.ground_truth || options.hit_ids) {
+                StoreGroundTruth(embree, path, x, y, options, &render);
+              }
+              if (!path.hit.hit() && path.glass_passes < 2) {
+                centre_class(y, x) = static_cast<uint8_t>(path.glass_passes);
+              }
             }
           });
     }
@@ -239,9 +245,14 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
             *direction = direction_at(x - 0.5 + (s % n + jx) * inverse_n,
                                       y - 0.5 + (s / n + jy) * inverse_n);
           },
-          [&](int i, const PathHit& path) {
-            out[sampled[static_cast<size_t>(i / samples)]] +=
-                static_cast<float>(gain * tracer.Radiance(path, &shadow_rays));
+          [&](int start, int lanes, const PathHit* paths) {
+            // Shadow rays of the packet's hits in 16-ray packets, one per light.
+            double radiance[kPacketSize];
+            tracer.RadianceBatch(paths, lanes, radiance, &shadow_rays);
+            for (int lane = 0; lane < lanes; ++lane) {
+              out[sampled[static_cast<size_t>((start + lane) / samples)]] +=
+                  static_cast<float>(gain * radiance[lane]);
+            }
           });
       primary_rays += static_cast<size_t>(count);
     }

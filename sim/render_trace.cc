@@ -153,4 +153,50 @@ double SceneTracer::Radiance(const PathHit& path, size_t* shadow_rays) const {
   return surface.albedo * irradiance * path.transmittance;
 }
 
+void SceneTracer::RadianceBatch(const PathHit* paths, int count, double* radiance,
+                                size_t* shadow_rays) const {
+  SurfacePoint surfaces[kMaxBatch];
+  double irradiance[kMaxBatch] = {}, contribution[kMaxBatch] = {};
+  bool lit[kMaxBatch];
+  for (int lane = 0; lane < count; ++lane) {
+    const PathHit& path = paths[lane];
+    if (!path.hit.hit()) continue;
+    surfaces[lane] = embree_.Surface(path.hit, path.point, path.direction);
+    irradiance[lane] = scene_.ambient_irradiance;
+  }
+  ShadowPacket16 packet;
+  // Per light, in Radiance's order, so each path sums the same terms in the same order.
+  for (const ProjectorLighting& lighting : lights_) {
+    packet.Reset();
+    bool any_ray = false;
+    for (int lane = 0; lane < count; ++lane) {
+      lit[lane] = false;
+      if (!paths[lane].hit.hit()) continue;
+      const Eigen::Vector3d& normal = surfaces[lane].normal;
+      const auto light = lighting.LightAt(paths[lane].point, &normal);
+      if (!light) continue;
+      const double cosine = normal.dot(light->to_light);
+      if (cosine <= 0.0) continue;
+      lit[lane] = true;
+      contribution[lane] = cosine * light->irradiance;
+      if (light->free_path_m > 2.0 * kShadowEpsilon) {
+        ++*shadow_rays;
+        any_ray = true;
+        packet.Set(lane, paths[lane].point, light->to_light, kShadowEpsilon,
+                   light->free_path_m - kShadowEpsilon);
+      }
+    }
+    if (any_ray) embree_.Occluded(&packet, /*coherent=*/true);
+    for (int lane = 0; lane < count; ++lane) {
+      if (lit[lane] && !packet.Occluded(lane)) irradiance[lane] += contribution[lane];
+    }
+  }
+  for (int lane = 0; lane < count; ++lane) {
+    const PathHit& path = paths[lane];
+    radiance[lane] = path.hit.hit()
+                         ? surfaces[lane].albedo * irradiance[lane] * path.transmittance
+                         : scene_.background_radiance * path.transmittance;
+  }
+}
+
 }  // namespace footscan

@@ -39,6 +39,11 @@ class SceneTracer {
   // Radiance towards the viewer at a path's end (background radiance for a miss), including
   // the glass transmittance along the path. Counts its occlusion rays in *shadow_rays.
   double Radiance(const PathHit& path, size_t* shadow_rays) const;
+  // Radiance of `count` <= kMaxBatch paths (radiance[i] = Radiance(paths[i])), tracing their
+  // occlusion rays towards each light in one coherent 16-ray packet (rtcOccluded16).
+  void RadianceBatch(const PathHit* paths, int count, double* radiance,
+                     size_t* shadow_rays) const;
+  static constexpr int kMaxBatch = 16;
 
   // Continues a path after its first segment was intersected elsewhere (packet tracing):
   // `first` is the hit of the segment [0, GlassEntry + kGlassContactSlack].
