@@ -38,9 +38,33 @@ void OpenBrowser(const std::string& url) {
   }
 }
 
-// Serves until SIGINT or SIGTERM: the signals are blocked before the server's threads start
-// (they inherit the mask) and taken here with sigwait, so the server stops cleanly.
+// SIGINT and SIGTERM blocked in this thread (and the threads it starts) while alive.
+class StopSignals {
+ public:
+  StopSignals() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set_, &previous_);
+  }
+  ~StopSignals() { pthread_sigmask(SIG_SETMASK, &previous_, nullptr); }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+  void Wait() const {
+    int signal_number = 0;
+    sigwait(&set_, &signal_number);
+  }
+
+ private:
+  sigset_t set_, previous_;
+};
+
+// Serves until SIGINT or SIGTERM: the signals are blocked before any thread starts (threads
+// inherit the mask) and taken here with sigwait, so the server stops cleanly. (A Ctrl-C while
+// the sequence loads waits until it is loaded.)
 void Serve(const ViewArgs& args, const GlobalOptions& global) {
+  // Blocked first: the loading below starts TBB workers, which must not take the signal either.
+  const StopSignals stop_signals;
   ViewerInputs given{args.recon, args.fit, args.rig, args.truth};
   const ViewerInputs inputs = FindViewerInputs(args.folder, given);
   auto sequence = std::make_shared<const ViewerSequence>(inputs);
@@ -48,11 +72,6 @@ void Serve(const ViewArgs& args, const GlobalOptions& global) {
   options.bundle_dir = args.page_dir.empty() ? DefaultBundleDir() : std::filesystem::path(args.page_dir);
   options.threads = global.threads > 0 ? global.threads : options.threads;
 
-  sigset_t stop_signals, previous;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, &previous);
   ViewerServer server(sequence, options);
   server.Start();
   if (global.json) {
@@ -70,10 +89,8 @@ void Serve(const ViewArgs& args, const GlobalOptions& global) {
     std::cout << "Serving the viewer at " << server.url() << " (Ctrl-C stops it)" << std::endl;
   }
   if (ShouldOpenBrowser(args.open_browser)) OpenBrowser(server.url());
-  int signal_number = 0;
-  sigwait(&stop_signals, &signal_number);
+  stop_signals.Wait();
   server.Stop();
-  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   if (!global.json) std::cout << "footscan view: stopped" << std::endl;
 }
 

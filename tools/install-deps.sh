@@ -22,7 +22,11 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev iproute2 python3 python3-numpy
   # batch executor on Slurm, and the single-node Slurm of the tests (tools/ci/slurm/)
   slurmctld slurmd slurm-client munge
+  # reports and exports (glTF), the viewer's HTTP server, the browser tests (headless Chromium)
+  libtinygltf-dev libcpp-httplib-dev chromium
 )
+# Node.js and npm build the viewer's page (viewer/web); Debian's packages when the machine has none.
+if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
 
 missing=()
 for p in "${packages[@]}"; do
@@ -38,12 +42,19 @@ fi
 
 if ((${#missing[@]} == 0)); then
   echo "install-deps: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  sudo=""
+  if [[ $(id -u) -ne 0 ]]; then sudo="sudo"; fi
+  echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -q
+  $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-sudo=""
-if [[ $(id -u) -ne 0 ]]; then sudo="sudo"; fi
-echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$sudo apt-get update -q
-$sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+# The viewer's web packages (three.js, esbuild, playwright-core) from the npm registry, exactly
+# as viewer/web/package-lock.json pins them; the build bundles them and never downloads.
+web="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/viewer/web"
+if [[ ! -d "$web/node_modules" || "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]]; then
+  echo "install-deps: npm ci --prefix viewer/web"
+  npm ci --prefix "$web" --no-audit --no-fund
+fi
