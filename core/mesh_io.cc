@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <mutex>
 
 #include "core/error.h"
 #include "core/file_util.h"
@@ -17,6 +18,15 @@ std::string Extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   return ext;
+}
+
+// OpenMesh's readers and writers are singletons holding per-file state in members (the PLY
+// reader's element and property lists): two threads reading PLY files at once corrupt each
+// other ("Unexpected end of file", free() of an invalid pointer). Every OpenMesh IO call of
+// the process goes through this lock; the parsing is a small part of a frame's work.
+std::mutex& OpenMeshIoMutex() {
+  static std::mutex mutex;
+  return mutex;
 }
 
 void CheckExtension(const std::filesystem::path& path) {
@@ -42,7 +52,12 @@ TriMesh ReadMesh(const std::filesystem::path& path) {
   OpenMesh::IO::Options options;
   options += OpenMesh::IO::Options::VertexNormal;
   options += OpenMesh::IO::Options::VertexColor;
-  if (!OpenMesh::IO::read_mesh(mesh, path.string(), options)) {
+  bool read = false;
+  {
+    std::lock_guard<std::mutex> lock(OpenMeshIoMutex());
+    read = OpenMesh::IO::read_mesh(mesh, path.string(), options);
+  }
+  if (!read) {
     throw ParseError(path.string(), "", "not a readable " + Extension(path).substr(1) +
                                             " mesh (truncated, malformed or non-manifold)");
   }
@@ -63,7 +78,12 @@ void WriteMesh(const std::filesystem::path& path, const TriMesh& mesh,
   // OpenMesh picks the format from the extension, so the temporary keeps it.
   const std::filesystem::path temp =
       path.parent_path() / (".tmp." + std::to_string(::getpid()) + "." + path.filename().string());
-  if (!OpenMesh::IO::write_mesh(mesh, temp.string(), options, 10)) {
+  bool written = false;
+  {
+    std::lock_guard<std::mutex> lock(OpenMeshIoMutex());
+    written = OpenMesh::IO::write_mesh(mesh, temp.string(), options, 10);
+  }
+  if (!written) {
     std::filesystem::remove(temp);
     throw IoError("cannot write mesh " + path.string());
   }
