@@ -59,14 +59,35 @@ std::filesystem::path ReportFolder(const CalibrateArguments& args) {
   return output.parent_path() / (output.stem().string() + "_report");
 }
 
+// The rig in the world frame of ARCHITECTURE.md exactly: the estimated glass top becomes the
+// plane z = 0 with normal +z (the board on the glass fixes the frame only up to the plate's
+// estimated tilt, a few hundredths of a degree), the origin the old one's foot on that plane.
+// Reconstruction requires it. Cameras: cam_from_new = cam_from_old * old_from_new, with
+// old_from_new(x) = R^T x + offset n, R the rotation taking n to +z.
+Rig InGlassFrame(Rig rig) {
+  if (!rig.plate) return rig;
+  const Eigen::Vector3d n = rig.plate->normal.normalized();
+  const Eigen::Quaterniond new_from_old = Eigen::Quaterniond::FromTwoVectors(n, Eigen::Vector3d::UnitZ());
+  const Eigen::Quaterniond old_from_new = new_from_old.conjugate();
+  const Eigen::Vector3d shift = rig.plate->offset_m * n;
+  for (RigCamera& camera : rig.cameras) {
+    const Rigid3d& old = camera.cam_from_world;
+    camera.cam_from_world = Rigid3d(old.rotation * old_from_new, old.rotation * shift + old.translation);
+  }
+  rig.plate->normal = Eigen::Vector3d::UnitZ();
+  rig.plate->offset_m = 0.0;
+  return rig;
+}
+
 // Writes the report folder (pictures, report.md, report.html, OpenCV YAML and COLMAP exports), then the
 // rig file last: a failure anywhere leaves no rig file behind, and every file is atomic.
 std::filesystem::path WriteOutputs(const CalibrateArguments& args, const CalibrationResult& result) {
   const std::filesystem::path report = ReportFolder(args);
   WriteCalibrationReport(result, report);
-  ExportOpenCvYaml(result.rig, report / "opencv");
-  ExportColmapText(result.rig, report / "colmap");
-  WriteRigFile(args.output, result.rig);
+  const Rig rig = InGlassFrame(result.rig);
+  ExportOpenCvYaml(rig, report / "opencv");
+  ExportColmapText(rig, report / "colmap");
+  WriteRigFile(args.output, rig);
   return report;
 }
 
