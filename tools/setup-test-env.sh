@@ -11,4 +11,6 @@ for step in "$here"/ci/setup-*.sh; do
 done
 # munge, slurmctld and slurmd on localhost (docs/batch.md); kept when already running.
 echo "setup-test-env: slurm/start.sh"
-bash "$here/ci/slurm/start.sh"
+# Not fatal: only the tests labelled slurm need it, and they fail with a message saying how to
+# start it (a machine without Slurm must still run every other test).
+bash "$here/ci/slurm/start.sh" || echo "setup-test-env: Slurm did not start; the slurm tests will fail"
