@@ -6,6 +6,8 @@
 #include "core/error.h"
 #include "core/logging.h"
 #include "core/options.h"
+#include "fitting/foot_model_builder.h"
+#include "fitting/supr_io.h"
 
 namespace footscan {
 
@@ -138,6 +140,15 @@ FrameFit FootFitter::FitDeformer(const PreparedScan& scan, const FrameFit& linea
 std::vector<FrameFit> FootFitter::FitShared(const std::vector<const PreparedScan*>& scans,
                                             std::vector<FootFitParams> starts) const {
   return FitFrames(scans, std::move(starts), nullptr, true);
+}
+
+std::shared_ptr<const SuprModel> LoadRightFootModel(const std::string& file) {
+  if (file.empty()) return std::make_shared<const SuprModel>(BuildFootModel().model);
+  SuprModel model = LoadSuprModel(file);
+  CheckFootModel(model);
+  const bool left = !model.joint_names.empty() && model.joint_names[0].rfind("left", 0) == 0;
+  if (left) model = MirrorFootModel(model);
+  return std::make_shared<const SuprModel>(std::move(model));
 }
 
 }  // namespace footscan

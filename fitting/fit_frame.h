@@ -178,4 +178,8 @@ class FootFitter {
 // Checks a model for the foot fit (see FootFitter); throws InvalidArgument naming the model.
 void CheckFootModel(const SuprModel& model);
 
+// The right-foot model every fit runs on: the built-in one for an empty `file`, else the file's
+// (checked with CheckFootModel), mirrored when it is a left model (its root joint named left*).
+std::shared_ptr<const SuprModel> LoadRightFootModel(const std::string& file);
+
 }  // namespace footscan

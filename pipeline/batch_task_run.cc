@@ -57,15 +57,7 @@ std::shared_ptr<const SuprModel> RightModel(const fs::path& file) {
   std::lock_guard lock(mutex);
   auto& model = cache[file];
   if (model) return model;
-  if (file.empty()) {
-    model = std::make_shared<const SuprModel>(BuildFootModel().model);
-  } else {
-    SuprModel loaded = LoadSuprModel(file);
-    CheckFootModel(loaded);
-    const bool left = !loaded.joint_names.empty() && loaded.joint_names[0].rfind("left", 0) == 0;
-    if (left) loaded = MirrorFootModel(loaded);
-    model = std::make_shared<const SuprModel>(std::move(loaded));
-  }
+  model = LoadRightFootModel(file.string());
   return model;
 }
 

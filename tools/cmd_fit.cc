@@ -34,16 +34,6 @@ struct FitArgs {
   int heatmap_frames = 6;
 };
 
-// The right-foot model: a file (mirrored when it is a left model) or the built-in one.
-std::shared_ptr<const SuprModel> RightModel(const std::string& file) {
-  if (file.empty()) return std::make_shared<const SuprModel>(BuildFootModel().model);
-  SuprModel model = LoadSuprModel(file);
-  CheckFootModel(model);
-  const bool left = !model.joint_names.empty() && model.joint_names[0].rfind("left", 0) == 0;
-  if (left) model = MirrorFootModel(model);
-  return std::make_shared<const SuprModel>(std::move(model));
-}
-
 // The predicted deformation (surface with minus without the network's offsets, same pose) of
 // up to `count` frames spread over the fit, in one row on one colour scale.
 std::string WriteHeatmaps(const std::filesystem::path& fit_dir, const SequenceInput& input,
@@ -100,7 +90,7 @@ void RunFit(const FitArgs& args, const GlobalOptions& global) {
   options.shape_frames = args.shape_frames;
   options.resume = !args.restart;
   options.progress = !global.quiet;
-  const auto model = RightModel(args.model);
+  const auto model = LoadRightFootModel(args.model);
   if (!args.deformer.empty()) {
     auto network = std::make_shared<const DeformerNetwork>(DeformerNetwork::Load(args.deformer));
     network->CheckMatches(*model, args.deformer);

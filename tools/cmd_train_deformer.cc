@@ -33,19 +33,10 @@ struct TrainArgs {
   uint64_t seed = 1;
 };
 
-std::shared_ptr<const SuprModel> RightModel(const std::string& file) {
-  if (file.empty()) return std::make_shared<const SuprModel>(BuildFootModel().model);
-  SuprModel model = LoadSuprModel(file);
-  CheckFootModel(model);
-  const bool left = !model.joint_names.empty() && model.joint_names[0].rfind("left", 0) == 0;
-  if (left) model = MirrorFootModel(model);
-  return std::make_shared<const SuprModel>(std::move(model));
-}
-
 void RunTrain(const TrainArgs& args, const GlobalOptions& global) {
   if (global.threads > 0) SetNumThreads(global.threads);
   std::vector<std::filesystem::path> runs(args.runs.begin(), args.runs.end());
-  const auto model = RightModel(args.model);
+  const auto model = LoadRightFootModel(args.model);
   DeformerDatasetSummary data_summary;
   const DeformerDataset dataset = BuildDeformerDataset(runs, model, {}, &data_summary);
   if (!args.dataset.empty()) WriteDeformerDataset(args.dataset, dataset);
