@@ -37,17 +37,29 @@ nlohmann::json CameraJson(const CachedCameraDetection& camera) {
           {"faces", faces}, {"rejected", camera.detection.rejected}};
 }
 
-CachedCameraDetection CameraFromJson(const JsonReader& r) {
+// A cached detection is used as if just detected (its corner ids index the board's corners),
+// so everything a detection guarantees is checked: an image size for a frame that was not
+// dropped, corner ids of this board, as many pixels as ids.
+CachedCameraDetection CameraFromJson(const JsonReader& r, int num_corners) {
   CachedCameraDetection camera;
   camera.dropped = r.Get<bool>("dropped");
   camera.width = r.Get<int>("width");
   camera.height = r.Get<int>("height");
+  if (!camera.dropped && (camera.width <= 0 || camera.height <= 0)) {
+    r.Fail("width", "expected an image size > 0 for a frame that was not dropped");
+  }
   for (const JsonReader& f : r.Array("faces")) {
     BoardDetection face;
     const std::string name = f.Get<std::string>("face");
     if (name != "front" && name != "back") f.Fail("face", "expected \"front\" or \"back\"");
     face.face = name == "front" ? BoardFace::kFront : BoardFace::kBack;
     face.corner_ids = f.Get<std::vector<int>>("corner_ids");
+    for (int id : face.corner_ids) {
+      if (id < 0 || id >= num_corners) {
+        f.Fail("corner_ids", fmt::format("expected corner ids in [0, {}) (the board's corners), got {}",
+                                         num_corners, id));
+      }
+    }
     for (const JsonReader& p : f.Array("pixels")) {
       const std::vector<double> xy = p.As<std::vector<double>>();
       if (xy.size() != 2) p.Fail("", "expected [u, v]");
@@ -66,7 +78,7 @@ CachedCameraDetection CameraFromJson(const JsonReader& r) {
 
 DetectionCache::DetectionCache(std::filesystem::path folder, const BoardDefinition& board,
                                const DetectOptions& options)
-    : folder_(std::move(folder)), options_(options) {
+    : folder_(std::move(folder)), options_(options), num_corners_(board.NumCorners()) {
   std::error_code error;
   const std::filesystem::path board_file = folder_ / kBoardFile;
   bool valid = false;
@@ -107,7 +119,7 @@ std::optional<std::vector<CachedCameraDetection>> DetectionCache::Load(size_t in
       return std::nullopt;
     }
     std::vector<CachedCameraDetection> cameras;
-    for (const JsonReader& camera : root.Array("cameras")) cameras.push_back(CameraFromJson(camera));
+    for (const JsonReader& camera : root.Array("cameras")) cameras.push_back(CameraFromJson(camera, num_corners_));
     if (cameras.size() != num_cameras) return std::nullopt;
     return cameras;
   } catch (const std::exception& e) {

@@ -51,6 +51,7 @@ class DetectionCache {
  private:
   std::filesystem::path folder_;
   DetectOptions options_;
+  int num_corners_ = 0;  // of the board: cached corner ids must be below it
 };
 
 }  // namespace footscan

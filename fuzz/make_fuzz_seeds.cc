@@ -19,6 +19,7 @@
 #include "drivers/usb_trigger/protocol.h"
 #include "fitting/npz.h"
 #include "fitting/supr_io.h"
+#include "fuzz/deformer_seeds.h"
 #include "fuzz/fuzz_util.h"
 #include "fuzz/session_template.h"
 
@@ -234,6 +235,7 @@ int main(int argc, char** argv) {
     ModelSeeds();
     MeshSeeds();
     TriggerSeeds();
+    fuzz::WriteDeformerSeeds(fuzz::ScratchDir(), PutFile);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "make_fuzz_seeds: %s\n", e.what());
     return 1;
