@@ -45,8 +45,14 @@ class DetectionCacheFaultsTest : public ::testing::Test {
   std::filesystem::path folder_;
 };
 
+BoardDefinition Board() {
+  BoardDefinition board;  // 9 x 7 squares: 48 corners
+  board.id = "board";
+  return board;
+}
+
 TEST_F(DetectionCacheFaultsTest, CornerIdsOutsideTheBoardAreNotReturned) {
-  const BoardDefinition board;  // 9 x 7 squares: 48 corners
+  const BoardDefinition board = Board();
   ASSERT_EQ(board.NumCorners(), 48);
   const DetectionCache cache(folder_, board, DetectOptions{});
   nlohmann::json file = StoredFile(cache, {0, 1, 47});
@@ -61,7 +67,7 @@ TEST_F(DetectionCacheFaultsTest, CornerIdsOutsideTheBoardAreNotReturned) {
 }
 
 TEST_F(DetectionCacheFaultsTest, AFrameWithoutImageSizeIsNotReturned) {
-  const DetectionCache cache(folder_, BoardDefinition{}, DetectOptions{});
+  const DetectionCache cache(folder_, Board(), DetectOptions{});
   nlohmann::json file = StoredFile(cache, {3, 4, 5});
   file["cameras"][0]["width"] = 0;
   WriteJsonFileAtomic(cache.FramesetFile(0), file);

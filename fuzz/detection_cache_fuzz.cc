@@ -21,7 +21,8 @@ using namespace footscan;
 namespace {
 
 BoardDefinition FuzzBoard() {
-  BoardDefinition board;  // the default double-sided ChArUco board
+  BoardDefinition board;  // the default ChArUco board, 9 x 7 squares: 48 corners
+  board.id = "fuzz";
   return board;
 }
 
