@@ -292,6 +292,16 @@ bool Recorder::WriteQueued(Stream& s) {
   return true;
 }
 
+bool Recorder::AllPulsesArrived() const {
+  const uint64_t fired = trigger_->pulses_fired();
+  for (const auto& s : streams_) {
+    if (!s->alive.load()) continue;
+    if (config_.frame_count > 0 && s->received.load() >= config_.frame_count) continue;
+    if (s->received.load() + s->device->Statistics().frames_dropped < fired) return false;
+  }
+  return true;
+}
+
 std::string Recorder::CheckStop(double elapsed_s) const {
   if (stop_requested_.load() || (external_stop_ != nullptr && external_stop_->load())) {
     return "stop_requested";
@@ -384,9 +394,16 @@ Expected<RecorderSummary> Recorder::Run() {
       FOOTSCAN_LOG_ERROR("capture", "{}", trigger_error);
     }
   }
-  // Frames exposed by the last pulses are still on their way: give them two frame periods.
+  // Frames exposed by the last pulses are still on their way: wait for them (every pulse
+  // fired has its frame, or was counted dropped, at every live camera), at least two frame
+  // periods and at most one second more (a slow machine, e.g. under a sanitizer, delivers late).
   if (reason == "duration" || reason == "stop_requested") {
-    std::this_thread::sleep_for(std::chrono::duration<double>(2.0 / config_.frame_rate_hz));
+    const auto min_wait = std::chrono::duration<double>(2.0 / config_.frame_rate_hz);
+    const auto deadline = std::chrono::steady_clock::now() + min_wait + std::chrono::seconds(1);
+    std::this_thread::sleep_for(min_wait);
+    while (trigger_ && !AllPulsesArrived() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
   }
   for (auto& s : streams_) s->acquiring.store(false);
   for (auto& s : streams_) s->acquire_thread.join();

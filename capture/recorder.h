@@ -107,6 +107,7 @@ class Recorder {
   bool WriteQueued(Stream& stream);
   RecorderStatus Snapshot(double elapsed_s, double interval_s);
   std::string CheckStop(double elapsed_s) const;
+  bool AllPulsesArrived() const;  // every live camera has a frame (or drop) per pulse fired
 
   CameraManager& manager_;
   CaptureConfig config_;

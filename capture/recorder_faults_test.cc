@@ -12,6 +12,7 @@
 #include <atomic>
 #include <iostream>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <thread>
 
@@ -222,14 +223,16 @@ CaptureConfig GigEConfig(const std::filesystem::path& output, uint64_t frames, d
   return config;
 }
 
-// The killed camera is reported and the other one goes on recording; its frames are stored
-// and the session verifies. Open finding (docs/reliability.md): the software trigger sends
-// TriggerSoftware to the cameras one after the other, and each command to the dead camera
-// waits for Aravis' GVCP timeouts (2.5-5 s), so the surviving camera is triggered only every
-// few seconds and loses most pulses meanwhile, uncounted (measured: 5 of the 20 pulses after
-// the death). The test holds what works and prints what the survivor got.
+// The killed camera is reported and the other one goes on recording every pulse; its frames
+// are stored and the session verifies. Finding F4 (docs/reliability.md), fixed: the software
+// trigger sent TriggerSoftware to the cameras one after the other, and each command to the
+// dead camera waited for Aravis' GVCP timeouts (2.5-5 s), so the survivor was triggered only
+// every few seconds (5 of the 20 pulses after the death). Now each camera has its own sender
+// and a camera that is gone or still busy misses the pulse alone.
 TEST(RecorderFaultsTest, AFakeGigECameraKilledMidRecordingIsReportedAndTheOtherGoesOn) {
-  constexpr uint64_t kFrames = 20;  // 4 s at 5 Hz; camera 0 dies after ~1 s
+  // 6 s at 5 Hz; camera 0 dies after ~1 s, and Aravis sees the loss of control (heartbeat)
+  // some seconds later: the recording must last that long for the loss to be reported.
+  constexpr uint64_t kFrames = 30;
   FakeGigERig rig;
   ASSERT_TRUE(rig.running()) << "no fake camera on 127.0.0.8/9: run `sudo tools/ci/setup-loopback.sh`";
   testing::TempDir dir("recorder_killed_camera");
@@ -263,7 +266,14 @@ TEST(RecorderFaultsTest, AFakeGigECameraKilledMidRecordingIsReportedAndTheOtherG
   const pulse_id_t last_dead = reader->frames(0).back().meta.frame.pulse_id;
   uint64_t after = 0;
   for (const FrameLocation& f : reader->frames(1)) after += f.meta.frame.pulse_id > last_dead;
-  EXPECT_GE(after, 2u) << summary->BriefReport();
+  // Every pulse reached the survivor: its frames are pulses 0, 1, 2, ... without a hole, and
+  // the 30 pulses took about 6 s, not the seconds of GVCP timeouts per pulse.
+  for (size_t i = 0; i < reader->frames(1).size(); ++i) {
+    EXPECT_EQ(reader->frames(1)[i].meta.frame.pulse_id, i) << summary->BriefReport();
+  }
+  EXPECT_EQ(survivor.frames, kFrames) << summary->BriefReport();
+  EXPECT_GE(after, kFrames - 1 - last_dead) << summary->BriefReport();
+  EXPECT_LT(summary->duration_s, 10.0) << summary->BriefReport();
   for (size_t i = 0; i < reader->num_framesets(); ++i) {
     const FramesetEntry& set = reader->frameset_entry(i);
     EXPECT_NE(set.frames[1], kMissingFrame) << "pulse " << set.pulse_id;
@@ -280,6 +290,52 @@ TEST(RecorderFaultsTest, AFakeGigECameraKilledMidRecordingIsReportedAndTheOtherG
     }
   }
   std::cout << "\n";
+  Expected<VerifyReport> verify = VerifySession(dir.path() / "s");
+  ASSERT_TRUE(verify);
+  EXPECT_TRUE(verify->ok()) << verify->problems.front().ToString();
+}
+
+// Lost GVSP packets (4 % of camera 0's packets dropped by the fake camera, no resend) through
+// the recorder with the software trigger (finding F5, docs/reliability.md): frames with
+// missing packets are counted incomplete and not stored; the frame-id gaps they leave do not
+// count as thousands of drops nor shift the pulse ids of later frames, so each stored frame of
+// the lossy camera belongs to the pulse it says (its host time is that of the clean camera's
+// frame of the same pulse, 200 ms between pulses) and the clean camera has every pulse.
+TEST(RecorderFaultsTest, LostPacketsGiveIncompleteFramesNotShiftedPulses) {
+  constexpr uint64_t kFrames = 15;  // 3 s at 5 Hz
+  FakeGigERig rig;
+  ASSERT_TRUE(rig.running()) << "no fake camera on 127.0.0.8/9: run `sudo tools/ci/setup-loopback.sh`";
+  g_object_set(rig.fake(0), "gvsp-lost-ratio", 0.04, nullptr);
+  testing::TempDir dir("recorder_lost_packets");
+  CameraManager manager;
+  ASSERT_TRUE(manager.AddBackend(CreateAravisBackend()).ok());
+  Recorder recorder(manager, GigEConfig(dir.path() / "s", kFrames, 12.0));
+  Expected<RecorderSummary> summary = recorder.Run();
+  ASSERT_TRUE(summary) << summary.status().ToString();
+  const RecorderCameraSummary& lossy = summary->cameras[0];
+  const RecorderCameraSummary& clean = summary->cameras[1];
+  std::cout << "[ info ] " << summary->BriefReport();
+  EXPECT_EQ(clean.frames, kFrames) << summary->BriefReport();
+  EXPECT_EQ(clean.incomplete, 0u);
+  // At ~23 packets per frame and 4 % loss most frames lose a packet; none is stored.
+  EXPECT_GE(lossy.incomplete, 1u) << summary->BriefReport();
+  EXPECT_LE(lossy.frames + lossy.incomplete + lossy.camera_drops + lossy.queue_drops, kFrames + 1)
+      << summary->BriefReport();
+  EXPECT_LE(lossy.camera_drops, kFrames) << "frame-id gaps counted as drops: " << summary->BriefReport();
+
+  Expected<SessionReader> reader = SessionReader::Open(dir.path() / "s");
+  ASSERT_TRUE(reader) << reader.status().ToString();
+  EXPECT_LE(reader->num_framesets(), kFrames);
+  for (size_t i = 0; i < reader->num_framesets(); ++i) {
+    const FramesetEntry& set = reader->frameset_entry(i);
+    EXPECT_LT(set.pulse_id, kFrames);
+    ASSERT_NE(set.frames[1], kMissingFrame) << "the clean camera lacks pulse " << set.pulse_id;
+    if (set.frames[0] == kMissingFrame) continue;
+    const int64_t t0 = reader->frames(0)[set.frames[0]].meta.frame.host_timestamp_ns;
+    const int64_t t1 = reader->frames(1)[set.frames[1]].meta.frame.host_timestamp_ns;
+    EXPECT_LT(std::abs(t0 - t1), 100'000'000) << "pulse " << set.pulse_id << ": the cameras' frames "
+                                              << (t0 - t1) / 1e6 << " ms apart (a shifted pulse id)";
+  }
   Expected<VerifyReport> verify = VerifySession(dir.path() / "s");
   ASSERT_TRUE(verify);
   EXPECT_TRUE(verify->ok()) << verify->problems.front().ToString();

@@ -22,6 +22,11 @@ Expected<std::map<camera_id_t, std::map<uint32_t, std::string>>> ListSegments(
   std::map<camera_id_t, std::map<uint32_t, std::string>> result;
   const std::regex pattern(R"(cam(\d+)-(\d+)\.fsseg)");
   std::error_code ec;
+  // A recorder killed between writing session.json and making segments/ recorded nothing:
+  // the folder is made so that the recovered session is a valid empty one.
+  if (!std::filesystem::exists(folder / "segments", ec) && !ec) {
+    std::filesystem::create_directory(folder / "segments", ec);
+  }
   std::filesystem::directory_iterator it(folder / "segments", ec);
   if (ec) {
     return Status(StatusCode::kNotFound, fmt::format("cannot list {}: {}",

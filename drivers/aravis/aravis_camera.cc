@@ -15,6 +15,7 @@
 
 #include "core/logging.h"
 #include "drivers/aravis/aravis_internal.h"
+#include "drivers/aravis/frame_id_gap.h"
 #include "drivers/aravis/genicam_features.h"
 #include "drivers/internal/periodic_trigger.h"
 #include "drivers/internal/validation.h"
@@ -95,6 +96,9 @@ class AravisCameraDevice final : public CameraDevice {
   std::optional<ResolvedFeature> exposure_, gain_, frame_rate_, frame_rate_enable_;
   gulong control_lost_handler_ = 0;
   std::atomic<bool> lost_{false};
+  // Consecutive TriggerSoftware commands that got no answer; kMaxFailedTriggers make it lost.
+  static constexpr int kMaxFailedTriggers = 1;
+  std::atomic<int> failed_triggers_{0};
 
   // Acquisition.
   ArvStream* stream_ = nullptr;  // owned while running
@@ -326,6 +330,7 @@ Status AravisCameraDevice::Start(std::shared_ptr<BufferPool> pool, FrameSink& si
   });
   have_last_frame_id_ = false;
   last_missing_ = last_resent_ = 0;
+  failed_triggers_.store(0);
   {
     std::lock_guard lock(pulses_mutex_);
     pending_pulses_.clear();
@@ -342,8 +347,8 @@ void AravisCameraDevice::Run() {
     if (lost_.load()) {
       sink_->OnDisconnected(Status(
           StatusCode::kUnavailable,
-          fmt::format("{}: control of the camera was lost (heartbeat failed): check its power, "
-                      "cable and network",
+          fmt::format("{}: control of the camera was lost (heartbeat or commands unanswered): "
+                      "check its power, cable and network",
                       info_.uri)));
       return;
     }
@@ -364,12 +369,31 @@ void AravisCameraDevice::Deliver(ArvBuffer* buffer) {
     last_missing_ = missing;
     last_resent_ = resent;
   }
-  // GigE Vision 1 block ids are 16 bit and skip 0, so a gap is counted modulo 65535.
+  // Frames lost since the last buffer, from the frame ids (frame_id_gap.h): only a gap the
+  // stream could have (software trigger: the triggers awaiting their frame; otherwise the
+  // buffers in flight plus the frames of a stalled second), and only from a complete buffer:
+  // an incomplete one may carry a bogus id (F5).
   const guint64 frame_id = arv_buffer_get_frame_id(buffer);
   uint64_t lost_frames = 0;
-  if (have_last_frame_id_ && frame_id > last_frame_id_ + 1) lost_frames = frame_id - last_frame_id_ - 1;
-  have_last_frame_id_ = true;
-  last_frame_id_ = frame_id;
+  if (metadata.status == FrameStatus::kComplete) {
+    uint64_t max_gap = ring_->buffers.size() + 1000;
+    if (config_.trigger_mode == TriggerMode::kSoftware) {
+      std::lock_guard lock(pulses_mutex_);
+      max_gap = pending_pulses_.empty() ? 0 : pending_pulses_.size() - 1;
+    }
+    if (have_last_frame_id_ && frame_id != last_frame_id_ + 1) {
+      const std::optional<uint64_t> gap = aravis_internal::FrameIdGap(last_frame_id_, frame_id, max_gap);
+      if (gap) {
+        lost_frames = *gap;
+      } else {
+        FOOTSCAN_LOG_WARN("drivers", "{}: frame id jumped from {} to {} (more than the {} frames it "
+                          "could have lost): not counted as lost", info_.uri, last_frame_id_,
+                          frame_id, max_gap);
+      }
+    }
+    have_last_frame_id_ = true;
+    last_frame_id_ = frame_id;
+  }
   for (uint64_t i = 0; i < lost_frames; ++i) sink_->OnFrameDropped(false);
   metadata.device_frame_id = frame_id;
 
@@ -450,10 +474,20 @@ Status AravisCameraDevice::Trigger(pulse_id_t pulse_id) {
   GError* error = nullptr;
   arv_camera_software_trigger(camera_, &error);
   if (error != nullptr) {
-    std::lock_guard lock(pulses_mutex_);
-    if (!pending_pulses_.empty()) pending_pulses_.pop_back();
-    return StatusFromGError(error, info_.uri + ": TriggerSoftware");
+    {
+      std::lock_guard lock(pulses_mutex_);
+      if (!pending_pulses_.empty()) pending_pulses_.pop_back();
+    }
+    Status status = StatusFromGError(error, info_.uri + ": TriggerSoftware");
+    // A camera that did not answer a command through all of GVCP's retries (2.5-5 s) is gone,
+    // even if the heartbeat has not said so yet (that may take longer than the recording): F4.
+    if (status.code() == StatusCode::kUnavailable &&
+        failed_triggers_.fetch_add(1) + 1 >= kMaxFailedTriggers) {
+      lost_ = true;
+    }
+    return status;
   }
+  failed_triggers_.store(0);
   return Status::Ok();
 }
 

@@ -204,12 +204,15 @@ TEST_F(AravisFakeCameraTest, LostPacketsAreReportedAsIncompleteFrames) {
   ASSERT_TRUE(lossy->Start().ok());
   ASSERT_TRUE(clean->Start().ok());
   int incomplete = 0, complete = 0, clean_complete = 0;
+  uint64_t missing_in_frames = 0;
   const auto end = std::chrono::steady_clock::now() + milliseconds(1500);
   while (std::chrono::steady_clock::now() < end) {
     if (Expected<Frame> frame = lossy->WaitFrame(milliseconds(100))) {
       (frame->metadata().status == FrameStatus::kComplete ? complete : incomplete)++;
+      // Aravis updates its stream statistics apart from the buffers, so a frame's missing
+      // packets may be counted with a neighbour's: checked summed over the frames.
       if (frame->metadata().status == FrameStatus::kMissingPackets) {
-        EXPECT_GT(frame->metadata().missing_packets, 0u);
+        missing_in_frames += frame->metadata().missing_packets;
       }
     }
     while (Expected<Frame> frame = clean->WaitFrame(milliseconds(0))) {
@@ -224,6 +227,8 @@ TEST_F(AravisFakeCameraTest, LostPacketsAreReportedAsIncompleteFrames) {
       << "complete " << complete << ", incomplete " << incomplete;
   EXPECT_GT(complete, 5);
   EXPECT_GT(stats.missing_packets, 5u);
+  EXPECT_GT(missing_in_frames, 0u);
+  EXPECT_LE(missing_in_frames, stats.missing_packets);
   EXPECT_EQ(stats.frames_incomplete, static_cast<uint64_t>(incomplete));
   EXPECT_GT(clean_complete, 40) << "the camera without loss is unaffected";
 }
