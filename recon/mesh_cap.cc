@@ -1,5 +1,6 @@
 #include "recon/mesh_cap.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -203,20 +204,80 @@ CutMesh CutMeshAbove(const VertexMatrix& vertices, const FaceMatrix& faces, doub
   return result;
 }
 
-CapSummary CapPlanarLoops(TriMesh& mesh, double height_m, double tolerance_m) {
+namespace {
+
+// Adds the ear-clipped triangles of a polygon over loop vertices (in loop order, so oriented
+// like the mesh around the loop); false if OpenMesh refused one.
+bool AddTriangulation(TriMesh& mesh, const std::vector<VertexHandle>& loop, const Polygon& polygon,
+                      CapSummary& summary, double* area_m2) {
+  bool all_added = true;
+  for (const auto& t : EarClip(polygon)) {
+    if (!mesh.add_face(loop[t[0]], loop[t[1]], loop[t[2]]).is_valid()) {
+      all_added = false;
+      continue;
+    }
+    ++summary.faces_added;
+    if (area_m2 != nullptr) {
+      *area_m2 += 0.5 * std::abs(Cross(polygon[t[1]] - polygon[t[0]], polygon[t[2]] - polygon[t[0]]));
+    }
+  }
+  return all_added;
+}
+
+// The loop projected onto its least-squares plane (smallest principal axis as the normal).
+Polygon ProjectOntoBestPlane(const TriMesh& mesh, const std::vector<VertexHandle>& loop) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> points;
+  for (const VertexHandle v : loop) {
+    points.emplace_back(mesh.point(v)[0], mesh.point(v)[1], mesh.point(v)[2]);
+    centre += points.back();
+  }
+  centre /= static_cast<double>(points.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : points) scatter += (p - centre) * (p - centre).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(scatter);
+  const Eigen::Vector3d u = solver.eigenvectors().col(2), w = solver.eigenvectors().col(1);
+  Polygon polygon;
+  for (const Eigen::Vector3d& p : points) polygon.emplace_back((p - centre).dot(u), (p - centre).dot(w));
+  return polygon;
+}
+
+}  // namespace
+
+CapSummary CapPlanarLoops(TriMesh& mesh, double height_m, double tolerance_m,
+                          size_t max_gap_edges) {
   CapSummary summary;
-  std::vector<std::vector<VertexHandle>> loops;
+  const auto in_plane = [&](VertexHandle v) {
+    return std::abs(mesh.point(v)[2] - height_m) <= tolerance_m;
+  };
+  std::vector<std::vector<VertexHandle>> loops;  // the cap polygons' vertices
   std::vector<Polygon> polygons;
-  for (auto& loop : BoundaryLoopVertices(mesh)) {
+  std::vector<char> partial;
+  // Chords across the gaps' mouths: consecutive cap vertices not consecutive in their loop.
+  std::vector<std::pair<VertexHandle, VertexHandle>> chords;
+  for (const auto& loop : BoundaryLoopVertices(mesh)) {
     if (loop.size() < 3) continue;
-    const bool planar = std::all_of(loop.begin(), loop.end(), [&](VertexHandle v) {
-      return std::abs(mesh.point(v)[2] - height_m) <= tolerance_m;
-    });
-    if (!planar) continue;
+    std::vector<VertexHandle> cap;
+    std::vector<size_t> position;
+    for (size_t i = 0; i < loop.size(); ++i) {
+      if (in_plane(loop[i])) {
+        cap.push_back(loop[i]);
+        position.push_back(i);
+      }
+    }
+    if (cap.size() < 3) continue;
+    const bool whole = cap.size() == loop.size();
+    if (!whole) {
+      for (size_t k = 0; k < cap.size(); ++k) {
+        const size_t next = (k + 1) % cap.size();
+        if ((position[k] + 1) % loop.size() != position[next]) chords.emplace_back(cap[k], cap[next]);
+      }
+    }
     Polygon polygon;
-    for (const VertexHandle v : loop) polygon.emplace_back(mesh.point(v)[0], mesh.point(v)[1]);
-    loops.push_back(std::move(loop));
+    for (const VertexHandle v : cap) polygon.emplace_back(mesh.point(v)[0], mesh.point(v)[1]);
+    loops.push_back(std::move(cap));
     polygons.push_back(std::move(polygon));
+    partial.push_back(!whole);
   }
   // A loop inside another (or holding one) would need a cap with a hole: left open.
   std::vector<char> nested(loops.size(), 0);
@@ -225,23 +286,35 @@ CapSummary CapPlanarLoops(TriMesh& mesh, double height_m, double tolerance_m) {
       if (i != j && Inside(polygons[j], polygons[i].front())) nested[i] = nested[j] = 1;
     }
   }
+  bool any_partial = false;
   for (size_t i = 0; i < loops.size(); ++i) {
     if (nested[i]) {
       ++summary.loops_nested;
       continue;
     }
-    bool all_added = true;
-    for (const auto& t : EarClip(polygons[i])) {
-      const auto face = mesh.add_face(loops[i][t[0]], loops[i][t[1]], loops[i][t[2]]);
-      if (!face.is_valid()) {
-        all_added = false;
-        continue;
+    const bool capped = AddTriangulation(mesh, loops[i], polygons[i], summary, &summary.area_m2);
+    summary.loops_capped += capped;
+    summary.loops_partial += capped && partial[i];
+    any_partial |= partial[i] != 0;
+  }
+  if (!any_partial) return summary;
+  // What is left of the partial loops: each gap, closed by its chord, is a boundary loop now.
+  const auto has_chord = [&](const std::vector<VertexHandle>& loop) {
+    for (size_t i = 0; i < loop.size(); ++i) {
+      const VertexHandle a = loop[i], b = loop[(i + 1) % loop.size()];
+      for (const auto& [p, q] : chords) {
+        if ((a == p && b == q) || (a == q && b == p)) return true;
       }
-      ++summary.faces_added;
-      summary.area_m2 += 0.5 * std::abs(Cross(polygons[i][t[1]] - polygons[i][t[0]],
-                                               polygons[i][t[2]] - polygons[i][t[0]]));
     }
-    summary.loops_capped += all_added;
+    return false;
+  };
+  for (const auto& loop : BoundaryLoopVertices(mesh)) {
+    if (loop.size() < 3 || !has_chord(loop)) continue;
+    if (loop.size() > max_gap_edges) {
+      ++summary.gaps_open;
+      continue;
+    }
+    summary.gaps_filled += AddTriangulation(mesh, loop, ProjectOntoBestPlane(mesh, loop), summary, nullptr);
   }
   return summary;
 }

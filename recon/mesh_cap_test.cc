@@ -173,6 +173,50 @@ TEST(MeshCapTest, NestedLoopsAreLeftOpen) {
   EXPECT_EQ(caps.faces_added, 0u);
 }
 
+// A scan's side gap reaching the cut: a prism whose wall has a slit (the faces between two
+// columns missing from the first ring up) cut across the slit. Its top border is one loop,
+// along the cut and down and up the slit: capped over the cut, the slit filled, closed; with
+// the bottom capped as well the volume is the prism's.
+TEST(MeshCapTest, GapReachingTheCutIsCappedAndFilled) {
+  constexpr int kSides = 32, kRings = 10;
+  std::vector<Eigen::Vector2d> polygon;
+  for (int i = 0; i < kSides; ++i) {
+    const double a = 2.0 * std::numbers::pi * i / kSides;
+    polygon.emplace_back(std::cos(a), std::sin(a));
+  }
+  const Arrays walls = PrismWalls(polygon, 1.0, kRings);
+  std::vector<int> kept;
+  for (Eigen::Index f = 0; f < walls.faces.rows(); ++f) {
+    const int ring = static_cast<int>(f / (2 * kSides)), column = static_cast<int>(f % (2 * kSides)) / 2;
+    if (!(column == 0 && ring >= 1)) kept.push_back(static_cast<int>(f));
+  }
+  FaceMatrix slit(static_cast<Eigen::Index>(kept.size()), 3);
+  for (size_t k = 0; k < kept.size(); ++k) slit.row(static_cast<Eigen::Index>(k)) = walls.faces.row(kept[k]);
+  const CutMesh cut = CutMeshAbove(walls.vertices, slit, 0.75);
+  TriMesh mesh = MeshFromArrays(cut.vertices, cut.faces);
+  ASSERT_EQ(CountBoundaryLoops(mesh), 2u);  // the bottom, and the cut with the slit
+  const CapSummary top = CapPlanarLoops(mesh, 0.75);
+  EXPECT_EQ(top.loops_capped, 1u);
+  EXPECT_EQ(top.loops_partial, 1u);
+  EXPECT_EQ(top.gaps_filled, 1u);
+  EXPECT_EQ(top.gaps_open, 0u);
+  // The cap is the whole polygon (the chord across the slit is one of its sides).
+  EXPECT_NEAR(top.area_m2, 0.5 * kSides * std::sin(2.0 * std::numbers::pi / kSides), 1e-9);
+  EXPECT_EQ(CountBoundaryLoops(mesh), 1u);
+  const CapSummary bottom = CapPlanarLoops(mesh, 0.0);
+  EXPECT_EQ(bottom.loops_capped, 1u);
+  EXPECT_EQ(bottom.loops_partial, 0u);
+  EXPECT_EQ(CountBoundaryLoops(mesh), 0u);
+  // Outward everywhere, the prism's volume: the slit's fill is flat in the wall's plane.
+  EXPECT_NEAR(SignedVolume(mesh), 0.75 * bottom.area_m2, 1e-9);
+  // A gap larger than allowed is left open and counted.
+  TriMesh again = MeshFromArrays(cut.vertices, cut.faces);
+  const CapSummary limited = CapPlanarLoops(again, 0.75, 1e-6, 10);
+  EXPECT_EQ(limited.loops_partial, 1u);
+  EXPECT_EQ(limited.gaps_open, 1u);
+  EXPECT_EQ(CountBoundaryLoops(again), 2u);
+}
+
 TEST(MeshCapTest, CleanupCapsTheCutAndCountsIt) {
   const Arrays sphere = Sphere(4);
   const CutMesh cut = CutMeshAbove(sphere.vertices, sphere.faces, 0.5);

@@ -240,6 +240,13 @@ FootFrame SimulateFootFrame(const Subject& subject, const MotionFrame& frame,
   out.fine_rigid = TransformVertices(world_from_model, fine_model);
   out.deformation =
       DeformOnGlass(out.fine_rigid, subject.subdivision->fine_faces, out.coarse_rigid, options);
+  if (subject.shank) {
+    // The leg cut follows the root joint alone: its posed y axis is the shank's.
+    const Eigen::Vector3d axis = world_from_model.rotation *
+                                 (posed.joint_transforms[0].leftCols<3>() * Eigen::Vector3d::UnitY());
+    out.shank = MakeShankMesh(out.deformation.fine_vertices, subject.leg_cut_loop, axis,
+                              subject.shank_top_m, subject.shank_rings);
+  }
   return out;
 }
 

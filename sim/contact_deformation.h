@@ -83,6 +83,10 @@ struct FootFrame {
   VertexMatrix coarse_rigid;       // posed model mesh in the world, before pressing
   VertexMatrix fine_rigid;         // its subdivision
   ContactDeformation deformation;
+  // The closed shank on the deformed fine mesh's leg cut (sim/subjects.h MakeShankMesh), along
+  // the root joint's posed y axis; empty when the subject has no shank. Never near the glass,
+  // so it takes no part in the contact (labels and deformation are the foot's alone).
+  ShankMesh shank;
 };
 
 FootFrame SimulateFootFrame(const Subject& subject, const MotionFrame& frame,

@@ -125,7 +125,20 @@ TruthFrameset MakeTruthFrameset(frameset_id_t frameset, const MotionFrame& motio
   truth.fine_faces = fine_faces;
   truth.model_contact = foot.deformation.coarse_contact;
   truth.fine_contact = foot.deformation.fine_contact;
+  truth.shank_vertices = foot.shank.vertices;
+  truth.shank_faces = foot.shank.faces;
   return truth;
+}
+
+void TrueSurface(const TruthFrameset& truth, VertexMatrix& vertices, FaceMatrix& faces) {
+  if (truth.shank_vertices.rows() == 0) {
+    vertices = truth.fine_vertices;
+    faces = truth.fine_faces;
+    return;
+  }
+  ShankMesh shank{truth.shank_vertices, truth.shank_faces};
+  WeldShank(truth.fine_vertices, truth.fine_faces, SingleBoundaryLoop(truth.fine_faces), shank,
+            vertices, faces);
 }
 
 TruthSubject MakeTruthSubject(const Subject& subject) {
@@ -140,7 +153,7 @@ void WriteGroundTruth(const std::filesystem::path& dir, const GroundTruth& truth
   for (const TruthFrameset& f : truth.framesets) {
     const std::string stem = FramesetStem(f.frameset);
     WriteMesh(dir / (stem + ".ply"), MeshFromArrays(f.fine_vertices, f.fine_faces));
-    const nlohmann::json frame = {
+    nlohmann::json frame = {
         {"frameset", f.frameset},
         {"time_s", f.time_s},
         {"mesh", stem.substr(10) + ".ply"},
@@ -150,6 +163,10 @@ void WriteGroundTruth(const std::filesystem::path& dir, const GroundTruth& truth
         {"load", {{"load_fraction", f.load_fraction}, {"com_fraction", f.com_fraction}}},
         {"contact_model_vertices", ContactIds(f.model_contact)},
         {"contact_fine_vertices", ContactIds(f.fine_contact)}};
+    if (f.shank_vertices.rows() > 0) {
+      WriteMesh(dir / (stem + "-shank.ply"), MeshFromArrays(f.shank_vertices, f.shank_faces));
+      frame["shank_mesh"] = stem.substr(10) + "-shank.ply";
+    }
     WriteJsonFileAtomic(dir / (stem + ".json"), frame);
     index.push_back({{"frameset", f.frameset}, {"time_s", f.time_s}, {"file", stem + ".json"}});
   }
@@ -189,6 +206,24 @@ std::filesystem::path TruthMaskPath(const std::filesystem::path& dir, const Grou
 
 namespace {
 
+// The shank of a frameset; its first vertices must lie on the fine mesh's leg-cut loop.
+void ReadShank(const std::filesystem::path& path, TruthFrameset& f) {
+  const TriMesh mesh = ReadMesh(path);
+  f.shank_vertices = MeshVertices(mesh);
+  f.shank_faces = MeshFaces(mesh);
+  const std::vector<int> loop = SingleBoundaryLoop(f.fine_faces);
+  bool on_loop = f.shank_vertices.rows() > static_cast<Eigen::Index>(loop.size());
+  for (size_t i = 0; on_loop && i < loop.size(); ++i) {
+    on_loop = (f.shank_vertices.row(static_cast<Eigen::Index>(i)) - f.fine_vertices.row(loop[i]))
+                  .norm() <= 1e-6;
+  }
+  if (!on_loop) {
+    throw ParseError(path.string(), "vertices",
+                     fmt::format("expected the first {} vertices on the foot mesh's leg-cut loop "
+                                 "(within 1 um), then the shank's rings", loop.size()));
+  }
+}
+
 TruthFrameset ReadFrameset(const std::filesystem::path& dir, const std::string& file,
                            const TruthSubject& subject) {
   const std::filesystem::path path = dir / file;
@@ -216,6 +251,7 @@ TruthFrameset ReadFrameset(const std::filesystem::path& dir, const std::string& 
                      fmt::format("expected {} vertices (truth.json /subject/num_fine_vertices), "
                                  "got {}", subject.num_fine_vertices, f.fine_vertices.rows()));
   }
+  if (root.Has("shank_mesh")) ReadShank(path.parent_path() / root.Get<std::string>("shank_mesh"), f);
   return f;
 }
 
@@ -230,8 +266,8 @@ GroundTruth ReadGroundTruth(const std::filesystem::path& dir) {
     root.Fail("format", fmt::format("expected \"{}\", got \"{}\"", kTruthFormat, format));
   }
   const int version = root.Get<int>("version");
-  if (version != 1 && version != kTruthFormatVersion) {
-    root.Fail("version", fmt::format("expected 1 or {}, got {}", kTruthFormatVersion, version));
+  if (version < 1 || version > kTruthFormatVersion) {
+    root.Fail("version", fmt::format("expected 1 to {}, got {}", kTruthFormatVersion, version));
   }
   GroundTruth truth;
   if (version >= 2) {

@@ -7,10 +7,16 @@
 //   TRUTH/framesets/NNNNNN.json  model parameters, world_from_model, load signal, contact
 //                              labels (vertex ids in contact) of the model and the fine mesh
 //   TRUTH/framesets/NNNNNN.ply   the deformed high-resolution foot mesh, world frame, metres
+//   TRUTH/framesets/NNNNNN-shank.ply  the closed shank above the foot's leg cut (version 3,
+//                              optional: "shank_mesh" in the frameset's JSON), world, metres;
+//                              its first vertices are the fine mesh's leg-cut loop
+//                              (sim/subjects.h MakeShankMesh), so the two weld into the whole
+//                              rendered surface (TrueSurface)
 // Version 2 adds "kind" ("foot", or "calibration": no subject, no foot framesets, and
 // "calibration": "calibration.json" with the true board poses and full-board sightings, the
 // boards in a board file "boards.json"), and the optional per-camera foreground masks.
-// Version 1 files read as kind "foot" without masks.
+// Version 1 files read as kind "foot" without masks; version 3 adds the shank (versions 1 and 2
+// read without one: their renders had none either).
 #pragma once
 
 #include <filesystem>
@@ -29,7 +35,7 @@
 namespace footscan {
 
 inline constexpr std::string_view kTruthFormat = "footscan-sim-truth";
-inline constexpr int kTruthFormatVersion = 2;  // written; 1 and 2 are read
+inline constexpr int kTruthFormatVersion = 3;  // written; 1, 2 and 3 are read
 
 struct TruthSubject {
   std::string name;        // e.g. "right-seed1"
@@ -51,7 +57,13 @@ struct TruthFrameset {
   FaceMatrix fine_faces;
   std::vector<uint8_t> model_contact;  // one per model vertex
   std::vector<uint8_t> fine_contact;   // one per fine vertex
+  VertexMatrix shank_vertices;  // the shank (world; ring 0 = the fine leg-cut loop), or empty
+  FaceMatrix shank_faces;
 };
+
+// The whole true surface of a frameset: the fine foot mesh with the shank welded on at the leg
+// cut (closed), or the fine mesh alone when the truth has no shank.
+void TrueSurface(const TruthFrameset& truth, VertexMatrix& vertices, FaceMatrix& faces);
 
 // The board poses of a calibration session, one per frameset (CalibBoardPose::frameset), and
 // which camera sees which face whole (the sightings of the recorded framesets and cameras).

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "core/mesh_io.h"
 #include "sim/rig_layouts.h"
 
 namespace footscan {
@@ -59,6 +60,17 @@ TEST(GroundTruth, WriteAndReadBack) {
     EXPECT_EQ(b.fine_faces, a.fine_faces);
     // PLY stores float32: 0.3 m to better than 1e-6 m; the glass plane z = 0 exactly.
     EXPECT_LT((b.fine_vertices - a.fine_vertices).cwiseAbs().maxCoeff(), 1e-6);
+    // The shank (version 3) reads back and welds onto the foot: one closed surface.
+    ASSERT_GT(a.shank_vertices.rows(), 0);
+    ASSERT_EQ(b.shank_vertices.rows(), a.shank_vertices.rows());
+    EXPECT_EQ(b.shank_faces, a.shank_faces);
+    EXPECT_LT((b.shank_vertices - a.shank_vertices).cwiseAbs().maxCoeff(), 1e-6);
+    VertexMatrix surface_vertices;
+    FaceMatrix surface_faces;
+    TrueSurface(b, surface_vertices, surface_faces);
+    EXPECT_EQ(surface_faces.rows(), b.fine_faces.rows() + b.shank_faces.rows());
+    EXPECT_EQ(surface_vertices.rows(), b.fine_vertices.rows() + b.shank_vertices.rows() - 60);
+    EXPECT_THROW(SingleBoundaryLoop(surface_faces), FailedPrecondition);  // closed
     for (int v = 0; v < b.fine_vertices.rows(); ++v) {
       ASSERT_GE(b.fine_vertices(v, 2), 0.0);
       if (b.fine_contact[v]) {
@@ -73,7 +85,8 @@ TEST(GroundTruth, SameSeedSameBytes) {
   const std::filesystem::path a = TempDir("a"), b = TempDir("b");
   WriteGroundTruth(a, SmallTruth());
   WriteGroundTruth(b, SmallTruth());
-  for (const char* file : {"truth.json", "rig.json", "framesets/000002.json", "framesets/000002.ply"}) {
+  for (const char* file : {"truth.json", "rig.json", "framesets/000002.json", "framesets/000002.ply",
+                           "framesets/000002-shank.ply"}) {
     std::ifstream fa(a / file, std::ios::binary), fb(b / file, std::ios::binary);
     const std::string sa((std::istreambuf_iterator<char>(fa)), {});
     const std::string sb((std::istreambuf_iterator<char>(fb)), {});
@@ -99,6 +112,21 @@ TEST(GroundTruth, BadFilesNameTheField) {
     const std::string message = error.what();
     EXPECT_NE(message.find("000001.json"), std::string::npos) << message;
     EXPECT_NE(message.find("/contact_model_vertices/0"), std::string::npos) << message;
+  }
+  // A shank that does not start on the foot's leg cut.
+  WriteGroundTruth(dir, SmallTruth());
+  {
+    TruthFrameset moved = SmallTruth().framesets[2];
+    moved.shank_vertices.col(2).array() += 0.01;
+    WriteMesh(dir / "framesets/000002-shank.ply", MeshFromArrays(moved.shank_vertices, moved.shank_faces));
+  }
+  try {
+    ReadGroundTruth(dir);
+    ADD_FAILURE();
+  } catch (const ParseError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("000002-shank.ply"), std::string::npos) << message;
+    EXPECT_NE(message.find("leg-cut loop"), std::string::npos) << message;
   }
   std::ofstream(dir / "truth.json") << R"({"format": "footscan-sim-truth", "version": 7})";
   EXPECT_THROW(ReadGroundTruth(dir), ParseError);

@@ -16,6 +16,7 @@
 #include "recon/mesh_cap.h"
 #include "recon/mesh_distance.h"
 #include "recon/reconstruct_session.h"
+#include "sim/subjects.h"
 
 namespace footscan {
 
@@ -132,6 +133,21 @@ std::vector<double> Pool(const std::vector<const FrameEvalSamples*>& frames,
   return pooled;
 }
 
+// The samples of every frame at most its band's top high.
+std::vector<double> PoolBelowTop(const std::vector<const FrameEvalSamples*>& frames,
+                                 std::vector<double> FrameEvalSamples::*member,
+                                 std::vector<float> FrameEvalSamples::*heights) {
+  std::vector<double> pooled;
+  for (const FrameEvalSamples* frame : frames) {
+    const std::vector<double>& values = frame->*member;
+    const std::vector<float>& z = frame->*heights;
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (z[i] <= frame->max_height_m) pooled.push_back(values[i]);
+    }
+  }
+  return pooled;
+}
+
 // The samples of every frame split by height (the bands of the first frame's options).
 std::vector<HeightBandStats> HeightBands(const std::vector<const FrameEvalSamples*>& frames) {
   std::vector<HeightBandStats> bands;
@@ -173,6 +189,8 @@ void ReconEvalOptions::Check() const {
   check.Greater("completeness_threshold_m", completeness_threshold_m, 0.0);
   check.Greater("sole_max_height_m", sole_max_height_m, 0.0);
   check.InRange("sole_max_normal_z", sole_max_normal_z, -1.0, 0.0);
+  if (!std::isnan(max_height_m)) check.Greater("max_height_m", max_height_m, 0.0);
+  check.GreaterEqual("cap_margin_m", cap_margin_m, 0.0);
   check.That("height_bands_m", height_bands_m.size(),
              height_bands_m.size() != 1 &&
                  std::is_sorted(height_bands_m.begin(), height_bands_m.end(),
@@ -180,19 +198,22 @@ void ReconEvalOptions::Check() const {
              "must be empty or at least 2 strictly increasing heights");
 }
 
-TriMesh TruthBelow(const TruthFrameset& truth, double height_m) {
-  const CutMesh cut = CutMeshAbove(truth.fine_vertices, truth.fine_faces, height_m);
-  if (cut.faces.rows() == 0) {
-    throw InvalidArgument(fmt::format("TruthBelow: nothing of the truth of frameset {} lies "
-                                      "below z = {} m", truth.frameset, height_m));
-  }
-  TriMesh mesh = MeshFromArrays(cut.vertices, cut.faces);
-  CapPlanarLoops(mesh, height_m);
-  return mesh;
+double FootTopHeight(const TruthFrameset& truth) {
+  double top = std::numeric_limits<double>::infinity();
+  for (int v : SingleBoundaryLoop(truth.fine_faces)) top = std::min(top, truth.fine_vertices(v, 2));
+  return top;
+}
+
+double EvalMaxHeight(const TruthFrameset& truth, const ReconEvalOptions& options,
+                     double scan_cap_height_m) {
+  if (!std::isnan(options.max_height_m)) return options.max_height_m;
+  double top = FootTopHeight(truth);
+  if (!std::isnan(scan_cap_height_m)) top = std::min(top, scan_cap_height_m - options.cap_margin_m);
+  return top;
 }
 
 FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
-                              const ReconEvalOptions& options, double truth_cut_height_m) {
+                              const ReconEvalOptions& options, double scan_cap_height_m) {
   options.Check();
   if (truth.fine_vertices.rows() == 0 || truth.fine_faces.rows() == 0) {
     throw InvalidArgument(fmt::format("EvaluateScan: the truth of frameset {} has no mesh",
@@ -202,24 +223,26 @@ FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
     throw InvalidArgument(fmt::format("EvaluateScan: the scan of frameset {} has no faces",
                                       truth.frameset));
   }
-  VertexMatrix truth_vertices = truth.fine_vertices;
-  FaceMatrix truth_faces = truth.fine_faces;
-  if (!std::isnan(truth_cut_height_m)) {
-    const TriMesh below = TruthBelow(truth, truth_cut_height_m);
-    truth_vertices = MeshVertices(below);
-    truth_faces = MeshFaces(below);
-  }
+  VertexMatrix truth_vertices;
+  FaceMatrix truth_faces;
+  TrueSurface(truth, truth_vertices, truth_faces);
   const MeshDistanceQuery truth_surface(truth_vertices, truth_faces);
   const MeshDistanceQuery scan_surface(scan);
   FrameEvalSamples result;
   result.completeness_threshold_m = options.completeness_threshold_m;
   result.height_bands_m = options.height_bands_m;
+  result.max_height_m = EvalMaxHeight(truth, options, scan_cap_height_m);
+  // The true surface is sampled up to the band's top or the last height band, whichever is
+  // higher (the shank reaches far above both).
+  double sampled_top = result.max_height_m;
+  if (!options.height_bands_m.empty()) sampled_top = std::max(sampled_top, options.height_bands_m.back());
+  const CutMesh sampled_truth = CutMeshAbove(truth_vertices, truth_faces, sampled_top);
 
   const SurfaceSamples scan_samples =
       SampleSurface(MeshVertices(scan), MeshFaces(scan), options.sample_spacing_m, options.seed);
   result.scan_to_truth = Distances(scan_samples.points, ClosestPoints(truth_surface, scan_samples.points));
 
-  const SurfaceSamples truth_samples = SampleSurface(truth_vertices, truth_faces,
+  const SurfaceSamples truth_samples = SampleSurface(sampled_truth.vertices, sampled_truth.faces,
                                                      options.sample_spacing_m, options.seed + 1);
   result.truth_to_scan = Distances(truth_samples.points, ClosestPoints(scan_surface, truth_samples.points));
   for (const Eigen::Vector3d& p : scan_samples.points) result.scan_z.push_back(static_cast<float>(p.z()));
@@ -240,8 +263,10 @@ FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
 }
 
 ReconEvalStats ReconEvalStats::From(const std::vector<const FrameEvalSamples*>& frames) {
-  const std::vector<double> accuracy = Pool(frames, &FrameEvalSamples::scan_to_truth);
-  const std::vector<double> coverage = Pool(frames, &FrameEvalSamples::truth_to_scan);
+  const std::vector<double> accuracy =
+      PoolBelowTop(frames, &FrameEvalSamples::scan_to_truth, &FrameEvalSamples::scan_z);
+  const std::vector<double> coverage =
+      PoolBelowTop(frames, &FrameEvalSamples::truth_to_scan, &FrameEvalSamples::truth_z);
   const std::vector<double> sole = Pool(frames, &FrameEvalSamples::sole_truth_to_scan);
   const std::vector<double> height = Pool(frames, &FrameEvalSamples::contact_height);
   std::vector<double> abs_height(height.size());
@@ -307,9 +332,10 @@ nlohmann::json ReconEval::ToJson() const {
   for (const FrameEval& frame : frames) {
     nlohmann::json entry = frame.stats.ToJson();
     entry["frameset"] = frame.frameset;
-    entry["truth_cut_height_m"] = std::isnan(frame.truth_cut_height_m)
-                                      ? nlohmann::json()
-                                      : nlohmann::json(frame.truth_cut_height_m);
+    entry["max_height_m"] = frame.max_height_m;
+    entry["scan_cap_height_m"] = std::isnan(frame.scan_cap_height_m)
+                                     ? nlohmann::json()
+                                     : nlohmann::json(frame.scan_cap_height_m);
     frame_list.push_back(entry);
   }
   return {{"overall", overall.ToJson()},
@@ -319,20 +345,25 @@ nlohmann::json ReconEval::ToJson() const {
 }
 
 std::string ReconEval::Report() const {
-  std::string text = fmt::format("{:>8}  {:>10} {:>10}  {:>9} {:>9}  {:>10} {:>10}\n", "frame",
-                                 "acc med", "acc p95", "complete", "sole", "contact", "contact");
-  text += fmt::format("{:>8}  {:>10} {:>10}  {:>9} {:>9}  {:>10} {:>10}\n", "", "mm", "mm", "%",
-                      "%", "p95 mm", "mean mm");
-  const auto row = [](const std::string& name, const ReconEvalStats& s) {
-    return fmt::format("{:>8}  {:>10.3f} {:>10.3f}  {:>9.2f} {:>9.2f}  {:>10.3f} {:>10.3f}\n", name,
-                       s.accuracy_median_mm, s.accuracy_p95_mm, 100.0 * s.completeness,
+  std::string text = fmt::format("{:>8}  {:>9}  {:>10} {:>10}  {:>9} {:>9}  {:>10} {:>10}\n",
+                                 "frame", "below z", "acc med", "acc p95", "complete", "sole",
+                                 "contact", "contact");
+  text += fmt::format("{:>8}  {:>9}  {:>10} {:>10}  {:>9} {:>9}  {:>10} {:>10}\n", "", "mm", "mm",
+                      "mm", "%", "%", "p95 mm", "mean mm");
+  const auto row = [](const std::string& name, const std::string& top, const ReconEvalStats& s) {
+    return fmt::format("{:>8}  {:>9}  {:>10.3f} {:>10.3f}  {:>9.2f} {:>9.2f}  {:>10.3f} {:>10.3f}\n",
+                       name, top, s.accuracy_median_mm, s.accuracy_p95_mm, 100.0 * s.completeness,
                        100.0 * s.completeness_sole, s.contact_height_p95_mm,
                        s.contact_height_mean_mm);
   };
-  for (const FrameEval& frame : frames) text += row(fmt::format("{:06d}", frame.frameset), frame.stats);
-  text += row("all", overall);
+  for (const FrameEval& frame : frames) {
+    text += row(fmt::format("{:06d}", frame.frameset), fmt::format("{:.1f}", 1e3 * frame.max_height_m),
+                frame.stats);
+  }
+  text += row("all", "", overall);
   if (!overall.height_bands.empty()) {
-    text += fmt::format("\n{:>17}  {:>9} {:>10} {:>10}  {:>9} {:>9}\n", "height mm", "scan",
+    text += fmt::format("\nAll samples by height (the shank and the scan above the measured band "
+                        "included):\n{:>17}  {:>9} {:>10} {:>10}  {:>9} {:>9}\n", "height mm", "scan",
                         "acc med", "acc p95", "truth", "complete");
     for (const HeightBandStats& b : overall.height_bands) {
       text += fmt::format("{:>7.0f} - {:>7.0f}  {:>9} {:>10.3f} {:>10.3f}  {:>9} {:>9.2f}\n",
@@ -373,10 +404,9 @@ ReconEval EvaluateReconOutput(const std::filesystem::path& recon_dir,
       continue;
     }
     const TriMesh scan = ReadMesh(recon_dir / "frames" / record.mesh_file);
-    const double cut = options.cut_truth_at_cap ? record.summary.cap_height_m
-                                                : std::numeric_limits<double>::quiet_NaN();
-    samples.push_back(EvaluateScan(scan, *found->second, options, cut));
-    eval.frames.push_back({record.frameset, cut, {}});
+    const double cap = record.summary.cap_height_m;
+    samples.push_back(EvaluateScan(scan, *found->second, options, cap));
+    eval.frames.push_back({record.frameset, samples.back().max_height_m, cap, {}});
   }
   std::vector<const FrameEvalSamples*> all;
   for (size_t i = 0; i < samples.size(); ++i) {

@@ -14,11 +14,15 @@
 //                 up from below the glass finds the scan's lowest surface (where it finds none,
 //                 the scan point closest to the vertex); median, 95th percentile and max of |z|
 //                 and the mean signed z, mm. Distances are exact (recon/mesh_distance.h).
-//   cut           a scan cut at the top of the scan volume and capped there (its record's
-//                 cap_height_m) is compared with the truth cut and capped at the same height:
-//                 the leg above the scan volume is not the scan's to cover, and the flat cap
-//                 is compared with the flat cut of the truth.
-//   height bands  accuracy and completeness of the samples between given heights.
+//   band          only the foot is measured: scan and true-surface samples up to a height, by
+//                 default per frame the lowest point of the true foot's leg cut (the model's
+//                 surface ends there; above it is the simulated shank, sim/subjects.h), lowered
+//                 to the scan's cap height (its record's cap_height_m) less cap_margin_m when
+//                 the scan was cut and capped lower; or a fixed max_height_m. Distances are to
+//                 the whole surface on the other side (foot and shank; the whole scan), so
+//                 nothing near the band's top is penalised for what lies above it.
+//   height bands  accuracy and completeness of all samples between given heights (the shank
+//                 and the scan above the band included: where the error is).
 // Statistics over several frames pool the samples of all frames (so frames weigh by area).
 // docs/reconstruction.md describes the definitions and the measured figures.
 #pragma once
@@ -42,9 +46,9 @@ struct ReconEvalOptions {
   double sole_max_height_m = 0.020;         // sole: below this height, metres, > 0
   double sole_max_normal_z = -0.5;          // sole: outward normal z at most this, [-1, 0]
   uint64_t seed = 1;                        // sample positions (deterministic)
-  bool cut_truth_at_cap = true;  // a scan cut and capped at a height (its record's
-                                 // cap_height_m) is compared with the truth cut and capped at
-                                 // the same height (recon/mesh_cap.h)
+  double max_height_m = std::numeric_limits<double>::quiet_NaN();  // top of the measured band,
+                                 // metres; NaN: per frame (the foot's leg cut, see above)
+  double cap_margin_m = 0.002;   // the band ends this far below a scan's cap, metres, >= 0
   std::vector<double> height_bands_m = {0.0, 0.005, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25};
                                  // edges of the breakdown by height, metres, increasing
 
@@ -61,6 +65,7 @@ struct FrameEvalSamples {
   std::vector<float> scan_z;               // height of each scan sample, metres
   std::vector<float> truth_z;              // height of each true-surface sample, metres
   std::vector<double> height_bands_m;      // from the options
+  double max_height_m = 0.0;               // top of the measured band (samples z <= this)
 };
 
 // Accuracy and completeness of the samples between two heights (where the error is).
@@ -96,18 +101,22 @@ struct ReconEvalStats {
   nlohmann::json ToJson() const;
 };
 
-// Evaluates one scan (world frame, metres) against a frameset's truth; with a finite
-// `truth_cut_height_m` against the truth cut and capped at that height.
+// Evaluates one scan (world frame, metres) against a frameset's truth (foot and shank,
+// TrueSurface); `scan_cap_height_m` is where the scan was cut and capped (NaN: not cut).
 FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
                               const ReconEvalOptions& options = {},
-                              double truth_cut_height_m = std::numeric_limits<double>::quiet_NaN());
+                              double scan_cap_height_m = std::numeric_limits<double>::quiet_NaN());
 
-// The true surface below a height, the cut closed with a flat cap (as the scan's).
-TriMesh TruthBelow(const TruthFrameset& truth, double height_m);
+// The lowest point of the true foot's leg cut (its fine mesh's boundary loop), metres.
+double FootTopHeight(const TruthFrameset& truth);
+// The top of the measured band for a frame (see "band" above).
+double EvalMaxHeight(const TruthFrameset& truth, const ReconEvalOptions& options,
+                     double scan_cap_height_m);
 
 struct FrameEval {
   frameset_id_t frameset = 0;
-  double truth_cut_height_m = std::numeric_limits<double>::quiet_NaN();  // NaN: whole truth
+  double max_height_m = 0.0;  // top of the measured band
+  double scan_cap_height_m = std::numeric_limits<double>::quiet_NaN();  // NaN: not cut
   ReconEvalStats stats;
 };
 

@@ -50,9 +50,14 @@ BoardFaceTextures MakeBoardFaceTextures(const BoardDefinition& board, int pixels
 SceneMesh MakeFootSceneMesh(const Subject& subject, const FootFrame& foot) {
   SceneMesh mesh;
   mesh.name = "foot";
-  mesh.vertices = foot.deformation.fine_vertices;
-  mesh.faces = subject.subdivision->fine_faces;
-  mesh.albedo = 0.6;
+  if (foot.shank.vertices.rows() > 0) {  // foot and shank as one closed surface
+    WeldShank(foot.deformation.fine_vertices, subject.subdivision->fine_faces,
+              subject.leg_cut_loop, foot.shank, mesh.vertices, mesh.faces);
+  } else {
+    mesh.vertices = foot.deformation.fine_vertices;
+    mesh.faces = subject.subdivision->fine_faces;
+  }
+  mesh.albedo = 0.6;  // skin, foot and shank alike
   return mesh;
 }
 

@@ -34,7 +34,8 @@ struct BoardFaceTextures {
 BoardFaceTextures MakeBoardFaceTextures(const BoardDefinition& board, int pixels_per_square = 120);
 SceneMesh MakeBoardSceneMesh(const BoardFaceTextures& textures, const Rigid3d& world_from_board);
 
-// A simulated foot frame as a scene mesh: the deformed fine mesh (world), skin albedo 0.6.
+// A simulated foot frame as a scene mesh: the deformed fine mesh (world) with its shank welded
+// on at the leg cut when it has one (one closed surface), skin albedo 0.6.
 SceneMesh MakeFootSceneMesh(const Subject& subject, const FootFrame& foot);
 
 class SimSceneRenderer {

@@ -77,7 +77,8 @@ void ParseRender(const JsonReader& r, SimScene& scene) {
 }
 
 void ParseSubject(const JsonReader& r, SubjectOptions& o) {
-  r.ExpectOnlyKeys({"side", "seed", "num_betas", "beta_sigma", "subdivision_levels"});
+  r.ExpectOnlyKeys({"side", "seed", "num_betas", "beta_sigma", "subdivision_levels", "shank",
+                    "shank_top_m"});
   if (r.Has("side")) {
     const std::string side = r.Get<std::string>("side");
     if (side != "right" && side != "left") r.Fail("side", "expected \"right\" or \"left\"");
@@ -87,6 +88,8 @@ void ParseSubject(const JsonReader& r, SubjectOptions& o) {
   Optional(r, "num_betas", o.num_betas);
   Optional(r, "beta_sigma", o.beta_sigma);
   Optional(r, "subdivision_levels", o.subdivision_levels);
+  Optional(r, "shank", o.shank);
+  Optional(r, "shank_top_m", o.shank_top_m);
 }
 
 void ParseMotion(const JsonReader& r, SimScene& scene) {
@@ -222,7 +225,8 @@ nlohmann::json SimScene::ToJson() const {
   if (kind == SimSceneKind::kFoot) {
     doc["subject"] = {{"side", FootSideName(subject.side)}, {"seed", subject.seed},
                       {"num_betas", subject.num_betas}, {"beta_sigma", subject.beta_sigma},
-                      {"subdivision_levels", subject.subdivision_levels}};
+                      {"subdivision_levels", subject.subdivision_levels},
+                      {"shank", subject.shank}, {"shank_top_m", subject.shank_top_m}};
     doc["motion"] = {{"type", std::string(MotionTypeName(motion.type))}, {"seed", motion.seed},
                      {"start_s", start_s}, {"frames", frames}, {"period_s", motion.period_s},
                      {"load_fraction", motion.load_fraction}};

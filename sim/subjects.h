@@ -11,6 +11,14 @@
 // Left feet: the model is the mirrored right model (MirrorFootModel), the shape coefficients
 // are the same for the same seed, and poses are mirrored per joint (theta_x, -theta_y,
 // -theta_z), so a left subject in a motion is the mirror image (world y -> -y) of the right one.
+//
+// The shank: the model's surface ends at the ankle with an open leg cut (one boundary loop,
+// docs/foot-model.md), which no real, solid leg has; cameras would look into the tube. So a
+// subject has a closed shank: the fine mesh's leg-cut loop extruded along the shank's axis (the
+// root joint's posed y axis, the frame the leg cut follows rigidly, so the shank leans with the
+// ankle's motion) up to a height above the scan volume and every camera, closed there with a
+// flat fan (MakeShankMesh). Ring 0 of the shank is the loop itself, so foot and shank weld
+// into one watertight surface.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,7 +26,9 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "core/mesh.h"
 #include "core/rigid3.h"
 #include "fitting/foot_model_builder.h"
 #include "fitting/subdivision.h"
@@ -34,6 +44,9 @@ struct SubjectOptions {
   double beta_sigma = 1.0;           // standard deviation of each coefficient, >= 0
   double beta_clip = 2.5;            // |beta_k| <= beta_clip (keeps feet plausible), > 0
   int subdivision_levels = 2;        // Loop levels of the fine mesh, [0, 3] (2: 4,151 vertices)
+  bool shank = true;                 // close the leg cut with an extruded shank (see above)
+  double shank_top_m = 0.45;         // world z the shank reaches everywhere, metres, > 0
+  int shank_rings = 5;               // rings above the leg cut (the last one closed), [1, 32]
 
   void Check() const;  // throws InvalidArgument naming the field
 };
@@ -51,6 +64,12 @@ struct Subject {
   std::shared_ptr<const SubdivisionMap> subdivision;  // fine from coarse
   Rigid3d world_from_model;                   // rest placement on the glass
   double foot_length_m = 0.0;                 // heel to toe tip of the rest shaped foot
+  bool shank = true;                          // from SubjectOptions
+  double shank_top_m = 0.45;
+  int shank_rings = 5;
+  // Fine vertex ids of the leg cut (the fine mesh's one boundary loop), in the order of the
+  // faces' boundary edges (loop[i] -> loop[i + 1] is an edge of a face).
+  std::vector<int> leg_cut_loop;
 
   int num_vertices() const { return model->num_vertices(); }
   int num_fine_vertices() const { return subdivision->num_fine_vertices(); }
@@ -68,6 +87,28 @@ struct Subject {
 Subject MakeSubject(std::shared_ptr<const SuprModel> right_model, const SubjectOptions& options);
 // A subject from DefaultRightFootModel().
 Subject MakeSubject(const SubjectOptions& options = {});
+
+// The one boundary loop of a triangle mesh (vertex ids in face-edge order); FailedPrecondition
+// when the mesh has none or several.
+std::vector<int> SingleBoundaryLoop(const FaceMatrix& faces);
+
+// A closed shank on a leg-cut loop: ring 0 is `vertices` at `loop` (world), ring k > 0 that
+// loop moved by s_k along `axis` (unit, pointing up: axis z > 0.1), s_k = s_top (k / rings)^2
+// with s_top the least shift that puts every ring-`rings` vertex at z >= top_m, and the top
+// ring closed by a fan around its centroid. Faces are oriented like the mesh the loop bounds
+// (outward when it is outward): the shank's vertices are (rings + 1) * |loop| + 1, ring-major.
+struct ShankMesh {
+  VertexMatrix vertices;  // world, metres; the first |loop| rows are ring 0
+  FaceMatrix faces;
+};
+ShankMesh MakeShankMesh(const VertexMatrix& vertices, const std::vector<int>& loop,
+                        const Eigen::Vector3d& axis, double top_m, int rings);
+
+// The foot mesh and the shank welded at the leg cut: shank ring 0 is replaced by the loop's own
+// vertices (ids `loop`), the other shank vertices appended after the foot's.
+void WeldShank(const VertexMatrix& foot_vertices, const FaceMatrix& foot_faces,
+               const std::vector<int>& loop, const ShankMesh& shank, VertexMatrix& vertices,
+               FaceMatrix& faces);
 
 // Vertices of a model-frame vertex matrix in the world (rows transformed).
 VertexMatrix TransformVertices(const Rigid3d& world_from_model, const VertexMatrix& vertices);
