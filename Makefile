@@ -61,7 +61,7 @@ fuzz: deps
 TSAN_LABEL ?= capture
 # The labels CI runs under ASan+UBSan: those verified clean on the clang build so far
 # (docs/reliability.md); `make asan` runs every label.
-ASAN_LABELS ?= core|drivers
+ASAN_LABELS ?= core|drivers|capture
 ci-asan: deps
 	cmake --preset asan
 	cmake --build build/asan -j$(JOBS) --target \
@@ -81,7 +81,20 @@ ci-tsan: deps
 	G_SLICE=always-malloc TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tools/ci/tsan-suppressions.txt" \
 	    ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' --output-on-failure --timeout 1800
 
-ci-fuzz: fuzz
+# CI's fuzz run: every target whose reader needs no more than core, drivers, capture and the
+# few calib/fitting sources compiled into the fuzz helpers (the asan build of ci-asan has
+# them), FUZZ_CI_SECONDS each. batch_plan_fuzz, sim_scene_fuzz and rig_fuzz need the pipeline,
+# sim and calib libraries built under ASan (about the whole project again), so they run in
+# `make fuzz` only (docs/reliability.md, "CI jobs").
+FUZZ_CI_SECONDS ?= 10
+FUZZ_CI_TARGETS ?= frame_record_fuzz segment_fuzz session_index_fuzz session_json_fuzz \
+    capture_config_fuzz board_fuzz detection_cache_fuzz npy_fuzz npz_fuzz supr_model_fuzz \
+    deformer_network_fuzz deformer_dataset_fuzz mesh_ply_fuzz mesh_obj_fuzz mesh_stl_fuzz \
+    trigger_protocol_fuzz json_fuzz
+ci-fuzz: deps
+	cmake --preset fuzz
+	cmake --build build/asan -j$(JOBS) --target $(FUZZ_CI_TARGETS)
+	FUZZ_SECONDS=$(FUZZ_CI_SECONDS) tools/ci/run-fuzzers.sh build/asan $(FUZZ_CI_TARGETS)
 
 bench: build
 	tools/run-benchmarks.sh $(BUILD_DIR)

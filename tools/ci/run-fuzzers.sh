@@ -24,6 +24,8 @@ declare -A max_len=(
   [session_json_fuzz]=8192 [capture_config_fuzz]=8192 [rig_fuzz]=16384 [board_fuzz]=4096
   [npy_fuzz]=4096 [npz_fuzz]=16384 [supr_model_fuzz]=16384 [mesh_ply_fuzz]=8192
   [mesh_obj_fuzz]=8192 [mesh_stl_fuzz]=8192 [trigger_protocol_fuzz]=128 [json_fuzz]=16384
+  [deformer_network_fuzz]=16384 [deformer_dataset_fuzz]=8192 [detection_cache_fuzz]=4096
+  [batch_plan_fuzz]=4096 [sim_scene_fuzz]=4096
 )
 
 targets=("$@")
