@@ -45,41 +45,23 @@ double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// One side's fitters (first-frame and tracking options).
-struct SideModel {
-  std::string side;
-  std::shared_ptr<const SuprModel> model;
-  std::unique_ptr<FootFitter> first, tracking, starter;  // starter: chunk starts, shape fixed
-};
-
-SideModel MakeSide(std::string side, std::shared_ptr<const SuprModel> model,
-                   const SequenceFitOptions& options) {
-  SideModel out;
-  out.side = std::move(side);
-  out.model = model;
-  const DeformerStage deformer{options.deformer, out.side == "left"};
-  out.first = std::make_unique<FootFitter>(model, options.first_frame);
-  out.tracking = std::make_unique<FootFitter>(model, options.tracking, deformer);
-  FitOptions start_options = options.first_frame;
-  start_options.fit_shape = false;
-  out.starter = std::make_unique<FootFitter>(model, start_options, deformer);
-  return out;
-}
-
 PreparedScan LoadScan(const SequenceInput& input, size_t index, const FitOptions& options) {
   const TriMesh mesh = input.load(index);
   return PrepareScan(MeshVertices(mesh), MeshFaces(mesh), options);
 }
 
-// Writes a frame's record and meshes (meshes first, the record last).
+std::vector<double> ToStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+
+// Writes a frame's record and meshes (meshes first, the record last: a frame with a record is
+// complete).
 void WriteFrame(const std::filesystem::path& fit_dir, const FrameFitRecord& record,
-                const SideModel* side, const FrameFit* fit) {
+                const FootFitter* fitter, const FrameFit* fit) {
   const std::filesystem::path json = FrameRecordPath(fit_dir, record.frameset);
-  if (fit != nullptr && side != nullptr) {
+  if (fit != nullptr && fitter != nullptr) {
     std::filesystem::path mesh = json;
     WriteMesh(mesh.replace_extension(".ply"),
-              MeshFromArrays(fit->model_vertices, side->model->faces));
-    const FaceMatrix& faces = side->first->surface().fine_faces;
+              MeshFromArrays(fit->model_vertices, fitter->model().faces));
+    const FaceMatrix& faces = fitter->surface().fine_faces;
     WriteMesh(FrameSurfacePath(fit_dir, record.frameset),
               MeshFromArrays(fit->surface_vertices, faces));
     if (fit->linear) {
@@ -90,12 +72,12 @@ void WriteFrame(const std::filesystem::path& fit_dir, const FrameFitRecord& reco
   WriteJsonFileAtomic(json, record.ToJson());
 }
 
-FrameFitRecord MakeRecord(frameset_id_t id, const SideModel& side, const FrameFit& fit,
-                          bool tracked) {
+FrameFitRecord MakeRecord(frameset_id_t id, const std::string& side, const FootFitter& fitter,
+                          const FrameFit& fit, bool tracked) {
   FrameFitRecord record;
   record.frameset = id;
   record.ok = true;
-  record.side = side.side;
+  record.side = side;
   record.params = fit.params;
   record.contact = fit.contact;
   record.scan_contact_vertices = fit.scan_contact.num_contact;
@@ -110,196 +92,252 @@ FrameFitRecord MakeRecord(frameset_id_t id, const SideModel& side, const FrameFi
   }
   try {
     FootMeasurementOptions measure;
-    measure.side = ParseFootSide(side.side);
-    record.measurements = MeasureFoot(fit.surface_vertices, side.first->surface().fine_faces, measure);
+    measure.side = ParseFootSide(side);
+    record.measurements = MeasureFoot(fit.surface_vertices, fitter.surface().fine_faces, measure);
   } catch (const Error& e) {
     record.measurement_error = e.what();
   }
   return record;
 }
 
-FrameFitRecord FailedRecord(frameset_id_t id, const std::string& side, const std::string& error) {
-  FrameFitRecord record;
-  record.frameset = id;
-  record.side = side;
-  record.error = error;
+// The "ok" record of a frame, if it has one.
+std::optional<FrameFitRecord> OkRecord(const std::filesystem::path& fit_dir, frameset_id_t id) {
+  const std::filesystem::path path = FrameRecordPath(fit_dir, id);
+  if (!std::filesystem::exists(path)) return std::nullopt;
+  FrameFitRecord record = ReadFrameRecord(path);
+  if (!record.ok) return std::nullopt;
   return record;
+}
+
+// The better of the candidate sides on one scan (index into `fitters`), with its fit.
+std::pair<size_t, FootFitParams> ChooseSide(const std::vector<std::unique_ptr<FootFitter>>& fitters,
+                                            const PreparedScan& scan) {
+  std::optional<FootFitParams> best_params;
+  double best = 1e9;
+  size_t best_side = 0;
+  std::string last_error = "no candidate side";
+  for (size_t c = 0; c < fitters.size(); ++c) {
+    try {
+      const FrameFit fit = fitters[c]->Fit(scan, fitters[c]->Initialize(scan));
+      if (fit.residuals.scan_to_model_rms_m < best) {
+        best = fit.residuals.scan_to_model_rms_m;
+        best_params = fit.params;
+        best_side = c;
+      }
+    } catch (const Error& e) {
+      last_error = e.what();
+    }
+  }
+  if (!best_params) throw NumericalError(last_error);
+  FOOTSCAN_LOG_INFO("fitting", "side: candidate {} of {} (scan RMS {:.2f} mm)", best_side + 1,
+                    fitters.size(), best * 1e3);
+  return {best_side, *best_params};
 }
 
 }  // namespace
 
-SequenceFitSummary FitSequence(const SequenceInput& input,
-                               std::shared_ptr<const SuprModel> right_model,
-                               const SequenceFitOptions& options,
-                               const std::filesystem::path& fit_dir, const nlohmann::json& info) {
+std::shared_ptr<const SuprModel> SideFootModel(std::shared_ptr<const SuprModel> right_model,
+                                               const std::string& side) {
+  if (side == "right") return right_model;
+  return std::make_shared<const SuprModel>(MirrorFootModel(*right_model));
+}
+
+nlohmann::json SequenceShape::ToJson() const {
+  return {{"format", kSequenceShapeFormat}, {"version", kSequenceShapeVersion},
+          {"side", side},                   {"betas", ToStd(betas)},
+          {"framesets", framesets},         {"errors", errors}};
+}
+
+SequenceShape SequenceShape::FromJson(const nlohmann::json& json, const std::string& file) {
+  const JsonReader root(json, file);
+  if (root.Get<std::string>("format") != kSequenceShapeFormat) {
+    root.Fail("format", fmt::format("expected \"{}\"", kSequenceShapeFormat));
+  }
+  if (root.Get<int>("version") != kSequenceShapeVersion) {
+    root.Fail("version", fmt::format("expected {}", kSequenceShapeVersion));
+  }
+  SequenceShape shape;
+  shape.side = root.Get<std::string>("side");
+  if (shape.side != "right" && shape.side != "left") root.Fail("side", "expected right or left");
+  const std::vector<double> betas = root.Numbers("betas");
+  shape.betas = Eigen::Map<const Eigen::VectorXd>(betas.data(), static_cast<Eigen::Index>(betas.size()));
+  for (const JsonReader& id : root.Array("framesets")) {
+    shape.framesets.push_back(id.As<frameset_id_t>());
+  }
+  for (const JsonReader& e : root.Array("errors")) shape.errors.push_back(e.As<std::string>());
+  return shape;
+}
+
+std::filesystem::path ShapeFilePath(const std::filesystem::path& fit_dir) {
+  return fit_dir / "shape.json";
+}
+
+void WriteSequenceShape(const std::filesystem::path& file, const SequenceShape& shape) {
+  WriteJsonFileAtomic(file, shape.ToJson());
+}
+
+SequenceShape ReadSequenceShape(const std::filesystem::path& file) {
+  return SequenceShape::FromJson(ReadJsonFile(file), file.string());
+}
+
+SequenceShape EstimateSequenceShape(const SequenceInput& input,
+                                    std::shared_ptr<const SuprModel> right_model,
+                                    const SequenceFitOptions& options) {
   options.Check();
-  if (!right_model) throw InvalidArgument("FitSequence: no model");
+  if (!right_model) throw InvalidArgument("EstimateSequenceShape: no model");
   const size_t n = input.framesets.size();
-  if (n == 0) throw InvalidArgument("FitSequence: the sequence has no frames");
-  std::filesystem::create_directories(fit_dir / "frames");
-  SequenceFitSummary summary;
-  summary.num_frames = static_cast<int>(n);
-  const auto t0 = Clock::now();
-
-  // Existing records (resume).
-  std::vector<std::optional<FrameFitRecord>> records(n);
-  if (options.resume) {
-    for (size_t i = 0; i < n; ++i) {
-      const auto path = FrameRecordPath(fit_dir, input.framesets[i]);
-      if (!std::filesystem::exists(path)) continue;
-      FrameFitRecord record = ReadFrameRecord(path);
-      if (record.ok) records[i] = std::move(record);
-    }
+  if (n == 0) throw InvalidArgument("shape estimate: the sequence has no frames");
+  const std::vector<std::string> candidates =
+      options.side == "auto" ? std::vector<std::string>{"right", "left"}
+                             : std::vector<std::string>{options.side};
+  std::vector<std::unique_ptr<FootFitter>> fitters;
+  for (const std::string& side : candidates) {
+    fitters.push_back(
+        std::make_unique<FootFitter>(SideFootModel(right_model, side), options.first_frame));
   }
-
-  // 1-2. Side and shape (from resumed records when there are any).
-  std::vector<SideModel> sides;
-  std::optional<size_t> chosen;
-  const SideModel* side = nullptr;
-  Eigen::VectorXd betas;
-  for (const auto& record : records) {
-    if (!record) continue;
-    summary.side = record->side;
-    betas = record->params.betas;
-    break;
-  }
-  auto side_model = [&](const std::string& name) {
-    return name == "right" ? right_model : std::make_shared<const SuprModel>(MirrorFootModel(*right_model));
-  };
-  std::vector<std::string> failures(n);
-  if (!summary.side.empty()) {
-    sides.push_back(MakeSide(summary.side, side_model(summary.side), options));
-    side = &sides[0];
-  } else {
-    const std::vector<std::string> candidates =
-        options.side == "auto" ? std::vector<std::string>{"right", "left"}
-                               : std::vector<std::string>{options.side};
-    for (const auto& name : candidates) sides.push_back(MakeSide(name, side_model(name), options));
-    // Shape frames spread over the sequence.
-    const size_t k = std::min<size_t>(n, static_cast<size_t>(options.shape_frames));
-    std::vector<size_t> shape_indices;
-    for (size_t j = 0; j < k; ++j) shape_indices.push_back(k == 1 ? 0 : j * (n - 1) / (k - 1));
-    std::vector<PreparedScan> scans;
-    std::vector<FootFitParams> starts;
-    for (size_t index : shape_indices) {
-      try {
-        PreparedScan scan = LoadScan(input, index, options.first_frame);
-        if (side == nullptr) {  // the side: the better of the candidates on this frame
-          double best = 1e9;
-          std::string last_error;
-          std::optional<FootFitParams> best_params;
-          for (const SideModel& candidate : sides) {
-            try {
-              const FrameFit fit = candidate.first->Fit(scan, candidate.first->Initialize(scan));
-              if (fit.residuals.scan_to_model_rms_m < best) {
-                best = fit.residuals.scan_to_model_rms_m;
-                side = &candidate;
-                best_params = fit.params;
-              }
-            } catch (const Error& e) {
-              last_error = e.what();
-            }
-          }
-          if (side == nullptr) throw NumericalError(last_error);
-          starts.push_back(*best_params);
-          FOOTSCAN_LOG_INFO("fitting", "side: {} (scan RMS {:.2f} mm)", side->side, best * 1e3);
-        } else {
-          starts.push_back(side->first->Fit(scan, side->first->Initialize(scan)).params);
-        }
-        scans.push_back(std::move(scan));
-      } catch (const Error& e) {
-        failures[index] = e.what();
-        FOOTSCAN_LOG_WARN("fitting", "frameset {}: {}", input.framesets[index], e.what());
-      }
-    }
-    if (side == nullptr || scans.empty()) {
-      throw NumericalError("no frame of the sequence could be fitted for the shape estimate (" +
-                           std::to_string(shape_indices.size()) + " tried; first error: " +
-                           (failures[shape_indices[0]].empty() ? std::string("none")
-                                                               : failures[shape_indices[0]]) + ")");
-    }
-    std::vector<const PreparedScan*> pointers;
-    for (const auto& scan : scans) pointers.push_back(&scan);
+  // Frames spread over the sequence; the side from the first that fits (the better candidate).
+  const size_t k = std::min<size_t>(n, static_cast<size_t>(options.shape_frames));
+  SequenceShape shape;
+  std::vector<PreparedScan> scans;
+  std::vector<FootFitParams> starts;
+  for (size_t j = 0; j < k; ++j) {
+    const size_t index = k == 1 ? 0 : j * (n - 1) / (k - 1);
     try {
-      betas = side->first->FitShared(pointers, starts)[0].params.betas;
+      PreparedScan scan = LoadScan(input, index, options.first_frame);
+      auto [side, params] = ChooseSide(fitters, scan);
+      if (shape.side.empty()) {  // keep only the chosen side's fitter
+        shape.side = candidates[side];
+        std::unique_ptr<FootFitter> chosen = std::move(fitters[side]);
+        fitters.clear();
+        fitters.push_back(std::move(chosen));
+        FOOTSCAN_LOG_INFO("fitting", "side: {}", shape.side);
+      }
+      starts.push_back(params);
+      scans.push_back(std::move(scan));
+      shape.framesets.push_back(input.framesets[index]);
     } catch (const Error& e) {
-      FOOTSCAN_LOG_WARN("fitting", "joint shape fit failed ({}); using the first frame's", e.what());
-      betas = starts[0].betas;
+      shape.errors.push_back(fmt::format("frameset {}: {}", input.framesets[index], e.what()));
+      FOOTSCAN_LOG_WARN("fitting", "frameset {}: {}", input.framesets[index], e.what());
     }
-    summary.side = side->side;
   }
-  summary.betas = betas;
-  summary.shape_seconds = Since(t0);
+  if (shape.side.empty() || scans.empty()) {
+    throw NumericalError(fmt::format(
+        "no frame of the sequence could be fitted for the shape estimate ({} tried; first "
+        "error: {})", k, shape.errors.empty() ? "none" : shape.errors[0]));
+  }
+  std::vector<const PreparedScan*> pointers;
+  for (const PreparedScan& scan : scans) pointers.push_back(&scan);
+  try {
+    shape.betas = fitters[0]->FitShared(pointers, starts)[0].params.betas;
+  } catch (const Error& e) {
+    FOOTSCAN_LOG_WARN("fitting", "joint shape fit failed ({}); using the first frame's", e.what());
+    shape.betas = starts[0].betas;
+  }
+  return shape;
+}
 
-  // 3. Tracking in parallel chunks.
-  const auto t1 = Clock::now();
-  const size_t threads = static_cast<size_t>(std::max(1, NumThreads()));
-  size_t chunks = options.num_chunks > 0 ? static_cast<size_t>(options.num_chunks) : threads;
-  chunks = std::clamp<size_t>(std::min(chunks, n / static_cast<size_t>(options.min_chunk_frames)),
-                              1, n);
-  ProgressReporter progress("fit", n,
-                            options.progress ? ProgressReporter::Mode::kAuto
-                                             : ProgressReporter::Mode::kNever);
-  std::mutex mutex;
-  ParallelFor(0, chunks, [&](size_t chunk) {
-    const size_t begin = chunk * n / chunks, end = (chunk + 1) * n / chunks;
-    std::optional<FootFitParams> previous;
-    for (size_t i = begin; i < end; ++i) {
-      const frameset_id_t id = input.framesets[i];
-      if (records[i]) {
-        previous = records[i]->params;
-        std::lock_guard lock(mutex);
+ChunkFitter::ChunkFitter(std::shared_ptr<const SuprModel> right_model, const SequenceShape& shape,
+                         const SequenceFitOptions& options)
+    : shape_(shape), options_(options) {
+  options_.Check();
+  if (!right_model) throw InvalidArgument("ChunkFitter: no model");
+  if (shape.side != "right" && shape.side != "left") {
+    throw InvalidArgument("ChunkFitter: the shape's side must be right or left, got '" +
+                          shape.side + "'");
+  }
+  model_ = SideFootModel(right_model, shape.side);
+  const DeformerStage deformer{options.deformer, shape.side == "left"};
+  FitOptions start_options = options.first_frame;
+  start_options.fit_shape = false;
+  starter_ = std::make_unique<FootFitter>(model_, start_options, deformer);
+  tracker_ = std::make_unique<FootFitter>(model_, options.tracking, deformer);
+}
+
+ChunkFitSummary ChunkFitter::Fit(const SequenceInput& input, size_t begin, size_t end,
+                                 const std::filesystem::path& fit_dir,
+                                 const std::function<void()>& on_frame) const {
+  std::filesystem::create_directories(fit_dir / "frames");
+  end = std::min(end, input.framesets.size());
+  ChunkFitSummary summary;
+  std::optional<FootFitParams> previous;
+  if (options_.chunk_from_previous && begin > 0 && begin < end) {
+    if (auto record = OkRecord(fit_dir, input.framesets[begin - 1])) previous = record->params;
+  }
+  for (size_t i = begin; i < end; ++i) {
+    const frameset_id_t id = input.framesets[i];
+    if (options_.resume) {
+      if (auto record = OkRecord(fit_dir, id)) {
+        previous = record->params;
         ++summary.num_resumed;
-        progress.Advance();
+        if (on_frame) on_frame();
         continue;
       }
-      FrameFitRecord record;
-      try {
-        FrameFit fit;
-        if (previous) {
-          const PreparedScan scan = LoadScan(input, i, options.tracking);
-          fit = side->tracking->Fit(scan, *previous, &*previous);
-        } else {
-          const FootFitter& starter = *side->starter;
-          const PreparedScan scan = LoadScan(input, i, options.first_frame);
-          fit = starter.Fit(scan, starter.Initialize(scan, &betas));
-        }
-        record = MakeRecord(id, *side, fit, previous.has_value());
-        WriteFrame(fit_dir, record, side, &fit);
-        previous = fit.params;
-      } catch (const Error& e) {
-        record = FailedRecord(id, side->side, failures[i].empty() ? e.what() : failures[i]);
-        WriteFrame(fit_dir, record, nullptr, nullptr);
-        FOOTSCAN_LOG_WARN("fitting", "frameset {}: {}", id, record.error);
-      }
-      std::lock_guard lock(mutex);
-      records[i] = record;
-      progress.Advance();
     }
-  });
-  progress.Finish();
-  summary.tracking_seconds = Since(t1);
+    try {
+      FrameFit fit;
+      if (previous) {
+        fit = tracker_->Fit(LoadScan(input, i, options_.tracking), *previous, &*previous);
+      } else {
+        const PreparedScan scan = LoadScan(input, i, options_.first_frame);
+        fit = starter_->Fit(scan, starter_->Initialize(scan, &shape_.betas));
+      }
+      WriteFrame(fit_dir, MakeRecord(id, shape_.side, *starter_, fit, previous.has_value()),
+                 starter_.get(), &fit);
+      previous = fit.params;
+      ++summary.num_fitted;
+    } catch (const Error& e) {
+      FrameFitRecord record;
+      record.frameset = id;
+      record.side = shape_.side;
+      record.error = e.what();
+      WriteFrame(fit_dir, record, nullptr, nullptr);
+      FOOTSCAN_LOG_WARN("fitting", "frameset {}: {}", id, record.error);
+      summary.errors.push_back(fmt::format("frameset {}: {}", id, e.what()));
+      ++summary.num_failed;
+    }
+    if (on_frame) on_frame();
+  }
+  return summary;
+}
 
-  // 4. Summary (last, so a complete fit.json means a complete fit).
+SequenceFitSummary WriteFitSummary(const std::vector<frameset_id_t>& framesets,
+                                   const SequenceShape& shape, const std::string& model_name,
+                                   const SequenceFitOptions& options,
+                                   const std::filesystem::path& fit_dir,
+                                   const nlohmann::json& info, const SequenceFitSummary* timing) {
+  SequenceFitSummary summary;
+  if (timing != nullptr) {
+    summary.num_resumed = timing->num_resumed;
+    summary.shape_seconds = timing->shape_seconds;
+    summary.tracking_seconds = timing->tracking_seconds;
+  }
+  summary.side = shape.side;
+  summary.betas = shape.betas;
+  summary.num_frames = static_cast<int>(framesets.size());
   nlohmann::json frames = nlohmann::json::array();
   double sum_rms = 0, sum_contact = 0, sum_seconds = 0, sum_linear_rms = 0, sum_offset = 0;
   int num_deformer = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const FrameFitRecord& record = *records[i];
-    frames.push_back({{"frameset", record.frameset},
-                      {"file", "frames/" + FrameRecordPath("", record.frameset).filename().string()},
+  for (frameset_id_t id : framesets) {
+    const std::filesystem::path path = FrameRecordPath(fit_dir, id);
+    FrameFitRecord record;
+    record.frameset = id;
+    if (std::filesystem::exists(path)) {
+      record = ReadFrameRecord(path);
+    } else {
+      record.error = "no fit record (its chunk was not fitted)";
+    }
+    frames.push_back({{"frameset", id},
+                      {"file", "frames/" + path.filename().string()},
                       {"status", record.ok ? "ok" : "failed"}});
     if (!record.ok) {
       ++summary.num_failed;
-      summary.errors.push_back(fmt::format("frameset {}: {}", record.frameset, record.error));
+      summary.errors.push_back(fmt::format("frameset {}: {}", id, record.error));
       continue;
     }
     ++summary.num_fitted;
     sum_rms += record.residuals.scan_to_model_rms_m;
     summary.max_scan_rms_m = std::max(summary.max_scan_rms_m, record.residuals.scan_to_model_rms_m);
-    int contact = 0;
-    for (uint8_t c : record.contact) contact += c;
-    sum_contact += contact;
+    for (uint8_t c : record.contact) sum_contact += c;
     sum_seconds += record.seconds;
     if (record.linear) {
       ++num_deformer;
@@ -320,12 +358,82 @@ SequenceFitSummary FitSequence(const SequenceInput& input,
   nlohmann::json json = summary.ToJson();
   json["format"] = kFitFormat;
   json["version"] = kFitFormatVersion;
-  json["model"] = side->model->name;
+  json["model"] = model_name;
   json["surface_levels"] = options.first_frame.surface_levels;
   json["info"] = info;
   json["frames"] = frames;
   WriteJsonFileAtomic(fit_dir / "fit.json", json);
   return summary;
+}
+
+namespace {
+
+// The shape of a resumed fit: shape.json, or (fits written before it) the first "ok" record.
+std::optional<SequenceShape> ResumedShape(const SequenceInput& input,
+                                          const std::filesystem::path& fit_dir) {
+  if (std::filesystem::exists(ShapeFilePath(fit_dir))) {
+    return ReadSequenceShape(ShapeFilePath(fit_dir));
+  }
+  for (frameset_id_t id : input.framesets) {
+    if (auto record = OkRecord(fit_dir, id)) {
+      SequenceShape shape;
+      shape.side = record->side;
+      shape.betas = record->params.betas;
+      return shape;
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+SequenceFitSummary FitSequence(const SequenceInput& input,
+                               std::shared_ptr<const SuprModel> right_model,
+                               const SequenceFitOptions& options,
+                               const std::filesystem::path& fit_dir, const nlohmann::json& info) {
+  options.Check();
+  if (!right_model) throw InvalidArgument("FitSequence: no model");
+  const size_t n = input.framesets.size();
+  if (n == 0) throw InvalidArgument("FitSequence: the sequence has no frames");
+  std::filesystem::create_directories(fit_dir / "frames");
+  SequenceFitSummary timing;
+  const auto t0 = Clock::now();
+
+  // 1. Side and shape (from an earlier run when resuming).
+  std::optional<SequenceShape> shape;
+  if (options.resume) shape = ResumedShape(input, fit_dir);
+  if (!shape) {
+    shape = EstimateSequenceShape(input, right_model, options);
+    WriteSequenceShape(ShapeFilePath(fit_dir), *shape);
+  }
+  timing.shape_seconds = Since(t0);
+
+  // 2. Tracking in parallel chunks.
+  const auto t1 = Clock::now();
+  const ChunkFitter fitter(right_model, *shape, options);
+  const size_t threads = static_cast<size_t>(std::max(1, NumThreads()));
+  size_t chunks = options.num_chunks > 0 ? static_cast<size_t>(options.num_chunks) : threads;
+  chunks = std::clamp<size_t>(std::min(chunks, n / static_cast<size_t>(options.min_chunk_frames)),
+                              1, n);
+  ProgressReporter progress("fit", n,
+                            options.progress ? ProgressReporter::Mode::kAuto
+                                             : ProgressReporter::Mode::kNever);
+  std::mutex mutex;
+  ParallelFor(0, chunks, [&](size_t chunk) {
+    const ChunkFitSummary part =
+        fitter.Fit(input, chunk * n / chunks, (chunk + 1) * n / chunks, fit_dir, [&] {
+          std::lock_guard lock(mutex);
+          progress.Advance();
+        });
+    std::lock_guard lock(mutex);
+    timing.num_resumed += part.num_resumed;
+  });
+  progress.Finish();
+  timing.tracking_seconds = Since(t1);
+
+  // 3. Summary (last, so a complete fit.json means a complete fit).
+  return WriteFitSummary(input.framesets, *shape, fitter.model().name, options, fit_dir, info,
+                         &timing);
 }
 
 }  // namespace footscan

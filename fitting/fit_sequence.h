@@ -1,19 +1,25 @@
-// Fitting a whole sequence of scans (one subject, one foot):
-//   1. side: unless given, the first usable frame is fitted with the right model and its
-//      mirror (the left) and the better fit decides, so either foot fits without a hint;
-//   2. shape: `shape_frames` frames spread over the sequence are fitted alone, then jointly
-//      with one shared shape (FootFitter::FitShared); the shape is fixed afterwards;
-//   3. tracking: the frames are split into contiguous chunks fitted in parallel; in a chunk
-//      each frame starts from the previous frame's solution with a temporal prior to it, the
-//      chunk's first frame from the automatic initialisation;
-//   4. output: per frame a JSON record (parameters, contact vector, residuals, measurements)
-//      and two PLY meshes (model mesh and fitted surface), a summary fit.json written last;
-//      with a deformation network (`deformer`) the tracked frames get the deformer stage
-//      (fit_frame.h) and their records keep the linear-only fit too (its parameters, contact,
-//      residuals and surface NNNNNN-linear-surface.ply); the shape comes from linear fits;
-//      frames with a record already are not fitted again (resume). A frame that fails (not a
-//      foot, empty) gets a record with its error and the others are still fitted.
-// The output format is in docs/formats.md, "Fit output".
+// Fitting a whole sequence of scans (one subject, one foot), in three steps that can also be
+// run apart (the batch runs them as tasks of their own, docs/batch.md):
+//   1. EstimateSequenceShape: side and shape. Unless given, the first usable frame is fitted
+//      with the right model and its mirror (the left) and the better fit decides, so either
+//      foot fits without a hint; `shape_frames` frames spread over the sequence are fitted
+//      alone, then jointly with one shared shape (FootFitter::FitShared). The result is a
+//      small file, FIT/shape.json (SequenceShape); the shape is fixed afterwards.
+//   2. ChunkFitter::Fit: a chunk of frames [begin, end) with the fixed shape; each frame starts
+//      from the previous frame's solution with a temporal prior to it, the chunk's first frame
+//      from the automatic initialisation (or, with `chunk_from_previous`, tracked from the
+//      record of the frame before the chunk when there is one). With a deformation network
+//      (`deformer`) the fitted frames get the deformer stage (fit_frame.h) and their records
+//      keep the linear-only fit too (its parameters, contact, residuals and surface
+//      NNNNNN-linear-surface.ply); the shape always comes from linear fits. Frames with an "ok"
+//      record are not fitted again (resume; the next frame tracks from the record's
+//      parameters, which JSON round-trips exactly). A frame that fails (not a foot, empty) gets
+//      a record with its error and the others are still fitted.
+//   3. WriteFitSummary: FIT/fit.json over all frames, written last.
+// FitSequence does the three in one call (`footscan fit`): the frames split into contiguous
+// chunks fitted in parallel. Output per frame: a JSON record (parameters, contact vector,
+// residuals, measurements) and two PLY meshes (model mesh and fitted surface). The output
+// format is in docs/formats.md, "Fit output"; shape.json in docs/batch.md.
 #pragma once
 
 #include <filesystem>
@@ -45,6 +51,10 @@ struct SequenceFitOptions {
   std::string side = "auto";     // "auto", "right" or "left"
   int num_chunks = 0;            // parallel tracking chunks (0: one per thread), >= 0
   int min_chunk_frames = 10;     // chunks are at least this long, >= 1
+  // A chunk's first frame tracks from the "ok" record of the frame before the chunk when that
+  // exists (sequential chunks then equal one chunk exactly); off: the automatic initialisation
+  // (chunks independent of each other, what parallel and batch fits need).
+  bool chunk_from_previous = false;
   bool resume = true;            // skip frames whose record exists (with status "ok")
   bool progress = true;          // a progress bar (quiet in tests anyway)
   // The deformation network of the right-foot model (null: linear fits only); applied to the
@@ -108,8 +118,73 @@ struct SequenceFitSummary {
   nlohmann::json ToJson() const;
 };
 
-// Fits the sequence and writes FIT (created). `right_model` is a right-foot model (the left is
-// its mirror); `info` goes into fit.json (e.g. session and recon paths).
+inline constexpr std::string_view kSequenceShapeFormat = "footscan-batch-shape";
+inline constexpr int kSequenceShapeVersion = 1;
+
+// The per-sequence side and shape, FIT/shape.json (format "footscan-batch-shape", version 1,
+// the name it had when only the batch wrote it).
+struct SequenceShape {
+  std::string side;                      // "right" / "left"
+  Eigen::VectorXd betas;                 // the shared shape
+  std::vector<frameset_id_t> framesets;  // the frames it was estimated from (fitted ones)
+  std::vector<std::string> errors;       // "frameset N: message" of shape frames that failed
+
+  nlohmann::json ToJson() const;
+  static SequenceShape FromJson(const nlohmann::json& json, const std::string& file);
+};
+
+std::filesystem::path ShapeFilePath(const std::filesystem::path& fit_dir);  // FIT/shape.json
+void WriteSequenceShape(const std::filesystem::path& file, const SequenceShape& shape);
+SequenceShape ReadSequenceShape(const std::filesystem::path& file);  // ParseError naming the key
+
+// Step 1. Throws NumericalError when no shape frame could be fitted.
+SequenceShape EstimateSequenceShape(const SequenceInput& input,
+                                    std::shared_ptr<const SuprModel> right_model,
+                                    const SequenceFitOptions& options);
+
+struct ChunkFitSummary {
+  int num_fitted = 0, num_failed = 0, num_resumed = 0;
+  std::vector<std::string> errors;  // "frameset N: message"
+};
+
+// Step 2: the fitters of one side with a fixed shape; Fit may run from several threads.
+class ChunkFitter {
+ public:
+  ChunkFitter(std::shared_ptr<const SuprModel> right_model, const SequenceShape& shape,
+              const SequenceFitOptions& options);
+
+  // Fits input frames [begin, end) into FIT/frames (created); `on_frame` (may be empty) is
+  // called after each frame, fitted or resumed.
+  ChunkFitSummary Fit(const SequenceInput& input, size_t begin, size_t end,
+                      const std::filesystem::path& fit_dir,
+                      const std::function<void()>& on_frame = {}) const;
+
+  const SuprModel& model() const { return *model_; }
+
+ private:
+  std::shared_ptr<const SuprModel> model_;  // the side's model
+  SequenceShape shape_;
+  SequenceFitOptions options_;
+  std::unique_ptr<FootFitter> starter_, tracker_;
+};
+
+// Step 3: FIT/fit.json from the records of `framesets` (a missing record counts as failed).
+// `timing` (may be null) supplies num_resumed, shape_seconds and tracking_seconds.
+SequenceFitSummary WriteFitSummary(const std::vector<frameset_id_t>& framesets,
+                                   const SequenceShape& shape, const std::string& model_name,
+                                   const SequenceFitOptions& options,
+                                   const std::filesystem::path& fit_dir,
+                                   const nlohmann::json& info,
+                                   const SequenceFitSummary* timing = nullptr);
+
+// The side's model: the right model or its mirror.
+std::shared_ptr<const SuprModel> SideFootModel(std::shared_ptr<const SuprModel> right_model,
+                                               const std::string& side);
+
+// Steps 1-3: fits the sequence and writes FIT (created), shape.json included. `right_model` is
+// a right-foot model (the left is its mirror); `info` goes into fit.json (e.g. session and
+// recon paths). Resuming, the shape comes from shape.json (or, for fits written before it
+// existed, from the first "ok" record).
 SequenceFitSummary FitSequence(const SequenceInput& input,
                                std::shared_ptr<const SuprModel> right_model,
                                const SequenceFitOptions& options,

@@ -8,6 +8,7 @@
 #include "calib/example_rigs.h"
 #include "core/error.h"
 #include "core/json_io.h"
+#include "core/mesh_io.h"
 #include "sim/fit_eval.h"
 #include "sim/fit_eval_scan.h"
 #include "sim/ground_truth.h"
@@ -23,7 +24,7 @@ struct Sequence {
   std::filesystem::path truth_dir;
 };
 
-Sequence MakeSequence(const std::filesystem::path& dir) {
+Sequence MakeSequence(const std::filesystem::path& dir, int num_frames = 8, bool bad_frames = true) {
   SubjectOptions subject_options;
   subject_options.side = FootSide::kLeft;
   subject_options.seed = 6;
@@ -34,7 +35,7 @@ Sequence MakeSequence(const std::filesystem::path& dir) {
   truth.rig = MakeExampleLabRig();
   truth.subject = MakeTruthSubject(subject);
   Sequence sequence;
-  for (int k = 0; k < 8; ++k) {
+  for (int k = 0; k < num_frames; ++k) {
     const MotionFrame frame = EvaluateMotion(motion, 0.25 * k);
     SimulatedScanOptions scan_options;
     scan_options.seed = static_cast<uint64_t>(k + 1);
@@ -42,7 +43,7 @@ Sequence MakeSequence(const std::filesystem::path& dir) {
     truth.framesets.push_back(
         MakeTruthFrameset(static_cast<frameset_id_t>(k), frame, data.frame, subject.subdivision->fine_faces));
     TriMesh scan = MeshFromArrays(data.scan.vertices, data.scan.faces);
-    if (k == 4) {  // a ball of 5 cm radius on the glass
+    if (bad_frames && k == 4) {  // a ball of 5 cm radius on the glass
       VertexMatrix v = data.scan.vertices;
       for (int i = 0; i < v.rows(); ++i) {
         const Eigen::Vector3d d = Eigen::Vector3d(v.row(i)).normalized();
@@ -50,7 +51,7 @@ Sequence MakeSequence(const std::filesystem::path& dir) {
       }
       scan = MeshFromArrays(v, data.scan.faces);
     }
-    if (k == 6) scan = TriMesh();
+    if (bad_frames && k == 6) scan = TriMesh();
     sequence.scans.push_back(scan);
     sequence.input.framesets.push_back(static_cast<frameset_id_t>(k));
   }
@@ -114,6 +115,99 @@ TEST(FitSequence, LeftFootSequenceWithBadFramesIsFittedEvaluatedAndResumed) {
   const nlohmann::json fit_json = ReadJsonFile(fit_dir / "fit.json");
   EXPECT_EQ(fit_json["format"], "footscan-fit");
   EXPECT_EQ(fit_json["frames"].size(), 8u);
+  std::filesystem::remove_all(dir);
+}
+
+// Distances between corresponding vertices of two frames' model meshes, metres.
+Eigen::VectorXd ModelMeshDistances(const std::filesystem::path& a, const std::filesystem::path& b,
+                                   frameset_id_t id) {
+  std::filesystem::path file = FrameRecordPath(a, id);
+  const VertexMatrix va = MeshVertices(ReadMesh(file.replace_extension(".ply")));
+  file = FrameRecordPath(b, id);
+  const VertexMatrix vb = MeshVertices(ReadMesh(file.replace_extension(".ply")));
+  if (va.rows() != vb.rows() || va.rows() == 0) return Eigen::VectorXd::Constant(1, 1e9);
+  return (va - vb).rowwise().norm();
+}
+
+double ModelMeshDistance(const std::filesystem::path& a, const std::filesystem::path& b,
+                         frameset_id_t id) {
+  return ModelMeshDistances(a, b, id).maxCoeff();
+}
+
+// The batch's fit API: one shape estimate (written and read back), then frame chunks with the
+// fixed shape. Two chunks give the frames before the boundary bit-identically and the frames
+// after it within 1 mm (a chunk start is initialised automatically instead of tracked: docs/
+// batch.md, "Chunking"); chunks that start from the previous chunk's last record equal one
+// chunk exactly, and a chunk resumes from its records.
+TEST(FitSequence, ChunksWithAFixedShapeMatchOneChunk) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "footscan_fit_chunk_test";
+  std::filesystem::remove_all(dir);
+  Sequence sequence = MakeSequence(dir, 6, false);
+  const std::vector<TriMesh>* scans = &sequence.scans;
+  sequence.input.load = [scans](size_t i) { return (*scans)[i]; };
+  SequenceFitOptions options;
+  options.first_frame.num_betas = -1;
+  options.tracking.num_betas = -1;
+  options.shape_frames = 2;
+  options.progress = false;
+  const auto model = DefaultRightFootModel();
+  const SequenceShape estimated = EstimateSequenceShape(sequence.input, model, options);
+  EXPECT_EQ(estimated.side, "left");
+  EXPECT_EQ(estimated.framesets, (std::vector<frameset_id_t>{0, 5}));
+  WriteSequenceShape(ShapeFilePath(dir), estimated);
+  const SequenceShape shape = ReadSequenceShape(ShapeFilePath(dir));
+  ASSERT_EQ(shape.betas.size(), 20);
+  EXPECT_EQ(shape.betas, estimated.betas);  // JSON doubles round-trip exactly
+
+  const ChunkFitter fitter(model, shape, options);
+  const std::filesystem::path one = dir / "one", two = dir / "two", chained = dir / "chained";
+  EXPECT_EQ(fitter.Fit(sequence.input, 0, 6, one).num_fitted, 6);
+  EXPECT_EQ(fitter.Fit(sequence.input, 0, 3, two).num_fitted, 3);
+  EXPECT_EQ(fitter.Fit(sequence.input, 3, 6, two).num_fitted, 3);
+  EXPECT_FALSE(ReadFrameRecord(FrameRecordPath(two, 3)).tracked);
+  EXPECT_TRUE(ReadFrameRecord(FrameRecordPath(one, 3)).tracked);
+  for (frameset_id_t id = 0; id < 6; ++id) {
+    const Eigen::VectorXd distances = ModelMeshDistances(one, two, id);
+    std::cout << "frameset " << id << ": one vs two chunks, model vertices mean "
+              << distances.mean() * 1e3 << " mm, max " << distances.maxCoeff() * 1e3 << " mm\n";
+    if (id < 3) {
+      EXPECT_EQ(distances.maxCoeff(), 0.0) << "frameset " << id;
+    } else {
+      EXPECT_LT(distances.mean(), 0.002) << "frameset " << id;
+      EXPECT_LT(distances.maxCoeff(), 0.005) << "frameset " << id;
+    }
+  }
+
+  SequenceFitOptions chain_options = options;
+  chain_options.chunk_from_previous = true;
+  const ChunkFitter chain(model, shape, chain_options);
+  chain.Fit(sequence.input, 0, 3, chained);
+  chain.Fit(sequence.input, 3, 6, chained);
+  EXPECT_TRUE(ReadFrameRecord(FrameRecordPath(chained, 3)).tracked);
+  for (frameset_id_t id = 0; id < 6; ++id) {
+    EXPECT_EQ(ModelMeshDistance(one, chained, id), 0.0) << "frameset " << id;
+  }
+  // Resume: a chunk with one record lost fits only that frame, from the record before it.
+  std::filesystem::remove(FrameRecordPath(chained, 4));
+  const ChunkFitSummary resumed = chain.Fit(sequence.input, 3, 6, chained);
+  EXPECT_EQ(resumed.num_resumed, 2);
+  EXPECT_EQ(resumed.num_fitted, 1);
+  EXPECT_EQ(ModelMeshDistance(one, chained, 4), 0.0);
+
+  const SequenceFitSummary summary =
+      WriteFitSummary(sequence.input.framesets, shape, fitter.model().name, options, two, {});
+  EXPECT_EQ(summary.num_fitted, 6);
+  EXPECT_EQ(summary.side, "left");
+  EXPECT_EQ(ReadJsonFile(two / "fit.json")["frames"].size(), 6u);
+  nlohmann::json bad = shape.ToJson();
+  bad["side"] = "both";
+  try {
+    SequenceShape::FromJson(bad, "fit/shape.json");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("fit/shape.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("side"), std::string::npos) << e.what();
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -2,261 +2,247 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <optional>
+#include <map>
+#include <memory>
+#include <mutex>
 
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/logging.h"
 #include "core/mesh_io.h"
-#include "fitting/foot_measurements.h"
-#include "fitting/foot_model_builder.h"
+#include "core/parallel.h"
+#include "fitting/deformer_targets.h"
+#include "fitting/deformer_training.h"
+#include "recon/reconstruct_session.h"
 
 namespace footscan {
 namespace {
 
-PreparedScan LoadScan(const SequenceInput& input, size_t index, const FitOptions& options) {
-  const TriMesh mesh = input.load(index);
-  return PrepareScan(MeshVertices(mesh), MeshFaces(mesh), options);
+namespace fs = std::filesystem;
+
+// The right-foot model of a session, loaded once per process per file.
+std::shared_ptr<const SuprModel> RightModel(const fs::path& file) {
+  static std::mutex mutex;
+  static std::map<fs::path, std::shared_ptr<const SuprModel>> cache;
+  std::lock_guard lock(mutex);
+  auto& model = cache[file];
+  if (!model) model = LoadRightFootModel(file.string());
+  return model;
 }
 
-FrameFitRecord MakeRecord(frameset_id_t id, const std::string& side, const FootFitter& fitter,
-                          const FrameFit& fit, bool tracked) {
-  FrameFitRecord record;
-  record.frameset = id;
-  record.ok = true;
-  record.side = side;
-  record.params = fit.params;
-  record.contact = fit.contact;
-  record.scan_contact_vertices = fit.scan_contact.num_contact;
-  record.residuals = fit.residuals;
-  record.seconds = fit.seconds;
-  record.tracked = tracked;
-  try {
-    FootMeasurementOptions measure;
-    measure.side = ParseFootSide(side);
-    record.measurements = MeasureFoot(fit.surface_vertices, fitter.surface().fine_faces, measure);
-  } catch (const Error& e) {
-    record.measurement_error = e.what();
+// The reconstructed frames ("ok" records with their mesh) of some recon chunks, in order.
+SequenceInput ReconInput(const BatchPlan& plan, size_t session,
+                         const std::vector<const BatchTask*>& chunks) {
+  auto files = std::make_shared<std::vector<fs::path>>();
+  SequenceInput input;
+  for (const BatchTask* chunk : chunks) {
+    const fs::path dir = ReconChunkDir(plan, session, chunk->chunk);
+    for (const ReconFrameRecord& record : ReadReconFrameRecords(dir)) {
+      if (record.status != ReconFrameStatus::kOk) continue;
+      input.framesets.push_back(record.frameset);
+      files->push_back(dir / "frames" / record.mesh_file);
+    }
   }
-  return record;
+  input.load = [files](size_t i) { return ReadMesh(files->at(i)); };
+  return input;
 }
 
-// Meshes first, the record last: a frame with a record is complete.
-void WriteFrame(const std::filesystem::path& fit_dir, const FrameFitRecord& record,
-                const FootFitter* fitter, const FrameFit* fit) {
-  const std::filesystem::path json = FrameRecordPath(fit_dir, record.frameset);
-  if (fitter != nullptr && fit != nullptr) {
-    std::filesystem::path mesh = json;
-    WriteMesh(mesh.replace_extension(".ply"),
-              MeshFromArrays(fit->model_vertices, fitter->model().faces));
-    WriteMesh(json.parent_path() / (json.stem().string() + "-surface.ply"),
-              MeshFromArrays(fit->surface_vertices, fitter->surface().fine_faces));
+SequenceShape ReadShape(const BatchPlan& plan, size_t session) {
+  return ReadSequenceShape(ShapeFilePath(FitDir(plan, session)));
+}
+
+// A link or the link replaced.
+void Link(const fs::path& target, const fs::path& link) {
+  std::error_code error;
+  if (fs::is_symlink(fs::symlink_status(link)) && fs::read_symlink(link, error) == target) return;
+  fs::remove(link);
+  fs::create_symlink(target, link);
+}
+
+// The training input of a session, OUT/train/<s>: the session's reconstruction as one folder
+// (recon/NNNNNN.ply, links to the chunks' meshes), its fit records (frames, a link to the fit's
+// folder) and fit.json naming that reconstruction. BuildDeformerDataset reads one folder of
+// scans per fit; the batch keeps them in chunks.
+fs::path StageTrainInput(const BatchPlan& plan, const TaskGraph& graph, size_t session) {
+  const fs::path stage = TrainInputDir(plan, session);
+  const fs::path dir = stage / "recon";
+  fs::create_directories(dir);
+  for (const BatchTask* chunk : graph.Group(session, TaskKind::kRecon)) {
+    const fs::path chunk_dir = ReconChunkDir(plan, session, chunk->chunk);
+    for (const ReconFrameRecord& record : ReadReconFrameRecords(chunk_dir)) {
+      if (record.status != ReconFrameStatus::kOk) continue;
+      Link(chunk_dir / "frames" / record.mesh_file,
+           dir / (FrameFileStem(record.frameset) + ".ply"));
+    }
   }
-  WriteJsonFileAtomic(json, record.ToJson());
+  Link(FitDir(plan, session) / "frames", stage / "frames");
+  nlohmann::json fit = ReadJsonFile(FitDir(plan, session) / "fit.json");
+  fit["info"]["recon"] = dir.string();
+  WriteJsonFileAtomic(stage / "fit.json", fit);
+  return stage;
 }
 
-std::vector<double> ToStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+nlohmann::json FitInfo(const BatchPlan& plan, size_t session, const std::string& deformer) {
+  const PlanSession& s = plan.sessions[session];
+  return {{"session", s.path.string()},
+          {"recon", (SessionOutputDir(plan, session) / "recon").string()},
+          {"model_file", s.model.empty() ? "built-in" : s.model.string()},
+          {"deformer_file", deformer},
+          {"batch_plan", plan.file.string()}};
+}
+
+void AddChunk(const ChunkFitSummary& summary, TaskRecord& out) {
+  out.frames_computed += summary.num_fitted + summary.num_failed;
+  out.frames_skipped += summary.num_resumed;
+  out.frames_ok += summary.num_fitted + summary.num_resumed;
+  out.frames_failed += summary.num_failed;
+  for (const std::string& e : summary.errors) out.frame_errors.push_back(e);
+}
+
+// Appends `part` (the samples of one session) to `all`, its groups named after the session.
+void AppendDataset(DeformerDataset& all, const DeformerDataset& part, const std::string& name) {
+  if (part.num_samples() == 0) return;
+  if (all.num_samples() == 0) {
+    all.layout = part.layout;
+    all.inputs.resize(part.inputs.rows(), 0);
+    all.targets.resize(part.targets.rows(), 0);
+  } else if (part.inputs.rows() != all.inputs.rows() ||
+             part.targets.rows() != all.targets.rows()) {
+    throw FailedPrecondition("train: session '" + name + "' gives samples of another layout");
+  }
+  const int base = static_cast<int>(all.group_names.size());
+  for (size_t g = 0; g < part.group_names.size(); ++g) {
+    all.group_names.push_back(part.group_names.size() == 1 ? name
+                                                           : name + "/" + part.group_names[g]);
+  }
+  for (int g : part.groups) all.groups.push_back(base + g);
+  const Eigen::Index n = all.inputs.cols(), m = part.inputs.cols();
+  all.inputs.conservativeResize(Eigen::NoChange, n + m);
+  all.inputs.rightCols(m) = part.inputs;
+  all.targets.conservativeResize(Eigen::NoChange, n + m);
+  all.targets.rightCols(m) = part.targets;
+}
 
 }  // namespace
 
-std::shared_ptr<const SuprModel> SideFootModel(std::shared_ptr<const SuprModel> right_model,
-                                           const std::string& side) {
-  if (side == "right") return right_model;
-  return std::make_shared<const SuprModel>(MirrorFootModel(*right_model));
+SequenceFitOptions BatchFitOptions(const BatchPlan& plan, const PlanSession& session) {
+  SequenceFitOptions options;
+  options.side = session.side;
+  options.first_frame.num_betas = plan.fit.num_betas;
+  options.tracking.num_betas = plan.fit.num_betas;
+  options.shape_frames = plan.fit.shape_frames;
+  options.progress = false;
+  options.first_frame.contact = plan.label;
+  options.tracking.contact = plan.label;
+  return options;
 }
 
-nlohmann::json SequenceShape::ToJson() const {
-  return {{"format", kBatchShapeFormat}, {"version", kBatchShapeVersion}, {"side", side},
-          {"betas", ToStd(betas)},       {"framesets", framesets},        {"errors", errors}};
+std::filesystem::path TrainSummaryFile(const BatchPlan& plan) {
+  fs::path file = plan.train.output;
+  return file.replace_extension(".json");
 }
 
-SequenceShape SequenceShape::FromJson(const nlohmann::json& json, const std::string& file) {
-  const JsonReader root(json, file);
-  if (root.Get<std::string>("format") != kBatchShapeFormat) {
-    root.Fail("format", fmt::format("expected \"{}\"", kBatchShapeFormat));
-  }
-  if (root.Get<int>("version") != kBatchShapeVersion) {
-    root.Fail("version", fmt::format("expected {}", kBatchShapeVersion));
-  }
-  SequenceShape shape;
-  shape.side = root.Get<std::string>("side");
-  if (shape.side != "right" && shape.side != "left") root.Fail("side", "expected right or left");
-  const std::vector<double> betas = root.Numbers("betas");
-  shape.betas = Eigen::Map<const Eigen::VectorXd>(betas.data(), static_cast<Eigen::Index>(betas.size()));
-  for (const JsonReader& id : root.Array("framesets")) {
-    shape.framesets.push_back(id.As<frameset_id_t>());
-  }
-  for (const JsonReader& e : root.Array("errors")) shape.errors.push_back(e.As<std::string>());
-  return shape;
+void RunShapeTask(const BatchPlan& plan, const TaskGraph& graph, const BatchTask& task,
+                  TaskRecord& out) {
+  const PlanSession& session = plan.sessions[task.session];
+  const SequenceInput input =
+      ReconInput(plan, task.session, graph.Group(task.session, TaskKind::kRecon));
+  const SequenceShape shape = EstimateSequenceShape(input, RightModel(session.model),
+                                                    BatchFitOptions(plan, session));
+  fs::create_directories(FitDir(plan, task.session));
+  WriteSequenceShape(ShapeFilePath(FitDir(plan, task.session)), shape);
+  out.frames_computed = out.frames_ok = static_cast<int>(shape.framesets.size());
+  out.frame_errors = shape.errors;
 }
 
-SequenceShape EstimateSequenceShape(const SequenceInput& input,
-                                    std::shared_ptr<const SuprModel> right_model,
-                                    const SequenceFitOptions& options) {
-  options.Check();
-  const size_t n = input.framesets.size();
-  if (n == 0) throw InvalidArgument("shape estimate: the sequence has no reconstructed frame");
-  const std::vector<std::string> candidates =
-      options.side == "auto" ? std::vector<std::string>{"right", "left"}
-                             : std::vector<std::string>{options.side};
-  std::vector<std::unique_ptr<FootFitter>> fitters;
-  for (const std::string& side : candidates) {
-    fitters.push_back(
-        std::make_unique<FootFitter>(SideFootModel(right_model, side), options.first_frame));
-  }
-  // Frames spread over the sequence; the side from the first that fits (the better candidate).
-  const size_t k = std::min<size_t>(n, static_cast<size_t>(options.shape_frames));
-  SequenceShape shape;
-  const FootFitter* chosen = nullptr;
-  std::vector<PreparedScan> scans;
-  std::vector<FootFitParams> starts;
-  for (size_t j = 0; j < k; ++j) {
-    const size_t index = k == 1 ? 0 : j * (n - 1) / (k - 1);
-    try {
-      PreparedScan scan = LoadScan(input, index, options.first_frame);
-      std::optional<FootFitParams> best_params;
-      double best = 1e9;
-      size_t best_side = 0;
-      std::string last_error = "no candidate side";
-      for (size_t c = 0; c < fitters.size(); ++c) {
-        if (chosen != nullptr && chosen != fitters[c].get()) continue;
-        try {
-          const FrameFit fit = fitters[c]->Fit(scan, fitters[c]->Initialize(scan));
-          if (fit.residuals.scan_to_model_rms_m < best) {
-            best = fit.residuals.scan_to_model_rms_m;
-            best_params = fit.params;
-            best_side = c;
-          }
-        } catch (const Error& e) {
-          last_error = e.what();
-        }
-      }
-      if (!best_params) throw NumericalError(last_error);
-      if (chosen == nullptr) {
-        chosen = fitters[best_side].get();
-        shape.side = candidates[best_side];
-        FOOTSCAN_LOG_INFO("pipeline", "side: {} (scan RMS {:.2f} mm)", shape.side, best * 1e3);
-      }
-      starts.push_back(*best_params);
-      scans.push_back(std::move(scan));
-      shape.framesets.push_back(input.framesets[index]);
-    } catch (const Error& e) {
-      shape.errors.push_back(fmt::format("frameset {}: {}", input.framesets[index], e.what()));
-    }
-  }
-  if (chosen == nullptr || scans.empty()) {
-    throw NumericalError(fmt::format(
-        "no frame of the sequence could be fitted for the shape estimate ({} tried; first "
-        "error: {})", k, shape.errors.empty() ? "none" : shape.errors[0]));
-  }
-  std::vector<const PreparedScan*> pointers;
-  for (const PreparedScan& scan : scans) pointers.push_back(&scan);
-  try {
-    shape.betas = chosen->FitShared(pointers, starts)[0].params.betas;
-  } catch (const Error& e) {
-    FOOTSCAN_LOG_WARN("pipeline", "joint shape fit failed ({}); using the first frame's", e.what());
-    shape.betas = starts[0].betas;
-  }
-  return shape;
+void RunFitTask(const BatchPlan& plan, const TaskGraph& graph, const BatchTask& task,
+                TaskRecord& out) {
+  const PlanSession& session = plan.sessions[task.session];
+  const std::vector<const BatchTask*> recon = graph.Group(task.session, TaskKind::kRecon);
+  const SequenceInput input =
+      ReconInput(plan, task.session, {recon.at(static_cast<size_t>(task.chunk))});
+  const ChunkFitter fitter(RightModel(session.model), ReadShape(plan, task.session),
+                           BatchFitOptions(plan, session));
+  AddChunk(fitter.Fit(input, 0, input.framesets.size(), FitDir(plan, task.session)), out);
 }
 
-ChunkFitSummary FitChunk(const SequenceInput& input, size_t begin, size_t end,
-                         std::shared_ptr<const SuprModel> right_model, const SequenceShape& shape,
-                         const SequenceFitOptions& options, const std::filesystem::path& fit_dir) {
-  options.Check();
-  std::filesystem::create_directories(fit_dir / "frames");
-  const std::shared_ptr<const SuprModel> model = SideFootModel(right_model, shape.side);
-  FitOptions start_options = options.first_frame;
-  start_options.fit_shape = false;
-  const FootFitter starter(model, start_options);
-  const FootFitter tracker(model, options.tracking);
-  ChunkFitSummary summary;
-  std::optional<FootFitParams> previous;
-  for (size_t i = begin; i < std::min(end, input.framesets.size()); ++i) {
-    const frameset_id_t id = input.framesets[i];
-    const std::filesystem::path path = FrameRecordPath(fit_dir, id);
-    if (options.resume && std::filesystem::exists(path)) {
-      const FrameFitRecord record = ReadFrameRecord(path);
-      if (record.ok) {
-        previous = record.params;
-        ++summary.num_resumed;
-        continue;
-      }
-    }
-    try {
-      FrameFit fit;
-      if (previous) {
-        fit = tracker.Fit(LoadScan(input, i, options.tracking), *previous, &*previous);
-      } else {
-        const PreparedScan scan = LoadScan(input, i, options.first_frame);
-        fit = starter.Fit(scan, starter.Initialize(scan, &shape.betas));
-      }
-      WriteFrame(fit_dir, MakeRecord(id, shape.side, starter, fit, previous.has_value()),
-                 &starter, &fit);
-      previous = fit.params;
-      ++summary.num_fitted;
-    } catch (const Error& e) {
-      FrameFitRecord record;
-      record.frameset = id;
-      record.side = shape.side;
-      record.error = e.what();
-      WriteFrame(fit_dir, record, nullptr, nullptr);
-      summary.errors.push_back(fmt::format("frameset {}: {}", id, e.what()));
-      ++summary.num_failed;
-    }
-  }
-  return summary;
+void RunFinishTask(const BatchPlan& plan, const TaskGraph& graph, const BatchTask& task,
+                   TaskRecord& out) {
+  const PlanSession& session = plan.sessions[task.session];
+  const SequenceInput input =
+      ReconInput(plan, task.session, graph.Group(task.session, TaskKind::kRecon));
+  const SequenceShape shape = ReadShape(plan, task.session);
+  const SequenceFitSummary summary = WriteFitSummary(
+      input.framesets, shape, SideFootModel(RightModel(session.model), shape.side)->name,
+      BatchFitOptions(plan, session), FitDir(plan, task.session),
+      FitInfo(plan, task.session, ""));
+  out.frames_ok = summary.num_fitted;
+  out.frames_failed = summary.num_failed;
 }
 
-SequenceFitSummary WriteFitSummary(const std::vector<frameset_id_t>& framesets,
-                                   const SequenceShape& shape, const std::string& model_name,
-                                   const SequenceFitOptions& options,
-                                   const std::filesystem::path& fit_dir,
-                                   const nlohmann::json& info) {
-  SequenceFitSummary summary;
-  summary.side = shape.side;
-  summary.betas = shape.betas;
-  summary.num_frames = static_cast<int>(framesets.size());
-  nlohmann::json frames = nlohmann::json::array();
-  double sum_rms = 0, sum_contact = 0, sum_seconds = 0;
-  for (frameset_id_t id : framesets) {
-    const std::filesystem::path path = FrameRecordPath(fit_dir, id);
-    FrameFitRecord record;
-    record.frameset = id;
-    if (std::filesystem::exists(path)) {
-      record = ReadFrameRecord(path);
-    } else {
-      record.error = "no fit record (its fit task did not run)";
-    }
-    frames.push_back({{"frameset", id},
-                      {"file", "frames/" + path.filename().string()},
-                      {"status", record.ok ? "ok" : "failed"}});
-    if (!record.ok) {
-      ++summary.num_failed;
-      summary.errors.push_back(fmt::format("frameset {}: {}", id, record.error));
-      continue;
-    }
-    ++summary.num_fitted;
-    sum_rms += record.residuals.scan_to_model_rms_m;
-    summary.max_scan_rms_m = std::max(summary.max_scan_rms_m, record.residuals.scan_to_model_rms_m);
-    for (uint8_t c : record.contact) sum_contact += c;
-    sum_seconds += record.seconds;
+void RunTrainTask(const BatchPlan& plan, const TaskGraph& graph, const BatchTask&,
+                  TaskRecord& out) {
+  const PlanTrainOptions& train = plan.train;
+  const auto model = RightModel(plan.sessions.at(graph.train_sessions.at(0)).model);
+  DeformerDataset dataset;
+  nlohmann::json sessions = nlohmann::json::array();
+  for (size_t s : graph.train_sessions) {
+    DeformerDatasetSummary summary;
+    const fs::path input = StageTrainInput(plan, graph, s);
+    const DeformerDataset part = BuildDeformerDataset({input}, model, {}, &summary);
+    AppendDataset(dataset, part, plan.sessions[s].name);
+    out.frames_computed += summary.num_samples;
+    out.frames_ok += summary.num_samples;
+    for (const std::string& note : summary.notes) out.frame_errors.push_back("train: " + note);
+    sessions.push_back({{"name", plan.sessions[s].name}, {"dataset", summary.ToJson()}});
   }
-  if (summary.num_fitted > 0) {
-    summary.mean_scan_rms_m = sum_rms / summary.num_fitted;
-    summary.mean_contact_vertices = sum_contact / summary.num_fitted;
-    summary.mean_frame_seconds = sum_seconds / summary.num_fitted;
+  if (dataset.num_samples() == 0) {
+    throw FailedPrecondition("train: the fits of the train sessions have no usable frame");
   }
-  nlohmann::json json = summary.ToJson();
-  json["format"] = kFitFormat;
-  json["version"] = kFitFormatVersion;
-  json["model"] = model_name;
-  json["surface_levels"] = options.first_frame.surface_levels;
-  json["info"] = info;
-  json["frames"] = frames;
-  WriteJsonFileAtomic(fit_dir / "fit.json", json);
-  return summary;
+  DeformerTrainOptions options;
+  options.max_epochs = train.epochs;
+  options.patience = train.patience;
+  options.seed = train.seed;
+  options.batch_size = train.batch_size;
+  // Held out: whole sessions (fitting/deformer_training.h decides what a single one gives).
+  options.validation_fraction = train.validation_fraction;
+  DeformerNetwork network(dataset.layout, DeformerArchitecture{}, train.seed);
+  const DeformerTrainSummary summary = TrainDeformer(dataset, options, network);
+  fs::create_directories(train.output.parent_path());
+  network.Save(train.output.string());
+  FOOTSCAN_LOG_INFO("pipeline", "train: {} samples of {} sessions, {}", dataset.num_samples(),
+                    graph.train_sessions.size(), summary.BriefReport());
+  WriteJsonFileAtomic(TrainSummaryFile(plan),
+                      {{"format", kBatchTrainFormat}, {"version", kBatchTrainVersion},
+                       {"output", train.output.string()}, {"num_samples", dataset.num_samples()},
+                       {"sessions", sessions}, {"training", summary.ToJson()}});
+}
+
+void RunApplyTask(const BatchPlan& plan, const TaskGraph& graph, const BatchTask& task,
+                  TaskRecord& out) {
+  const PlanSession& session = plan.sessions[task.session];
+  const auto model = RightModel(session.model);
+  const std::string file = plan.train.output.string();
+  auto network = std::make_shared<const DeformerNetwork>(DeformerNetwork::Load(file));
+  network->CheckMatches(*model, file);
+  SequenceFitOptions options = BatchFitOptions(plan, session);
+  options.deformer = network;
+  const SequenceShape shape = ReadShape(plan, task.session);
+  const fs::path dir = DeformerFitDir(plan, task.session);
+  fs::create_directories(dir);
+  WriteSequenceShape(ShapeFilePath(dir), shape);
+  // The chunks of the session's fit tasks (the same frame starts), in parallel.
+  const ChunkFitter fitter(model, shape, options);
+  const std::vector<const BatchTask*> recon = graph.Group(task.session, TaskKind::kRecon);
+  std::vector<ChunkFitSummary> parts(recon.size());
+  ParallelFor(0, recon.size(), [&](size_t k) {
+    const SequenceInput input = ReconInput(plan, task.session, {recon[k]});
+    parts[k] = fitter.Fit(input, 0, input.framesets.size(), dir);
+  });
+  for (const ChunkFitSummary& part : parts) AddChunk(part, out);
+  const SequenceInput all = ReconInput(plan, task.session, recon);
+  WriteFitSummary(all.framesets, shape, fitter.model().name, options, dir,
+                  FitInfo(plan, task.session, file));
 }
 
 }  // namespace footscan

@@ -46,14 +46,21 @@ std::vector<BatchStep> ParseSteps(const JsonReader& root) {
       step = BatchStep::kLabel;
     } else if (name == "fit") {
       step = BatchStep::kFit;
+    } else if (name == "train") {
+      step = BatchStep::kTrain;
     } else {
-      items[i].Fail("", "expected \"reconstruct\", \"label\" or \"fit\", got \"" + name + "\"");
+      items[i].Fail("", "expected \"reconstruct\", \"label\", \"fit\" or \"train\", got \"" +
+                            name + "\"");
     }
     if (std::find(steps.begin(), steps.end(), step) != steps.end()) {
       items[i].Fail("", "step \"" + name + "\" listed twice");
     }
     if (!steps.empty() && step < steps.back()) {
-      items[i].Fail("", "steps must be in the order reconstruct, label, fit");
+      items[i].Fail("", "steps must be in the order reconstruct, label, fit, train");
+    }
+    if (step == BatchStep::kTrain &&
+        std::find(steps.begin(), steps.end(), BatchStep::kFit) == steps.end()) {
+      items[i].Fail("", "the train step needs the fit step (it trains on the fits)");
     }
     steps.push_back(step);
   }
@@ -147,6 +154,64 @@ void ParseExecutor(const JsonReader& root, ExecutorSettings& out) {
   }
 }
 
+std::vector<std::string> SessionNames(const JsonReader& train, const std::string& key,
+                                      const BatchPlan& plan) {
+  std::vector<std::string> names;
+  const std::vector<JsonReader> items = train.Array(key);
+  for (const JsonReader& item : items) {
+    const std::string name = item.As<std::string>();
+    const bool known = std::any_of(plan.sessions.begin(), plan.sessions.end(),
+                                   [&](const PlanSession& s) { return s.name == name; });
+    if (!known) item.Fail("", "expected the name of a session of the plan, got \"" + name + "\"");
+    if (std::find(names.begin(), names.end(), name) != names.end()) {
+      item.Fail("", "session \"" + name + "\" listed twice");
+    }
+    names.push_back(name);
+  }
+  return names;
+}
+
+void ParseTrain(const JsonReader& root, int version, BatchPlan& plan) {
+  const bool step = plan.Has(BatchStep::kTrain);
+  if (!root.Has("train")) {
+    if (step) root.Fail("train", "expected the train step's settings (an object with \"output\")");
+    return;
+  }
+  if (version < 2) root.Fail("train", "the train step needs plan version 2");
+  if (!step) root.Fail("train", "expected no train settings: the plan's steps do not include \"train\"");
+  const JsonReader train = root.Object("train");
+  train.ExpectOnlyKeys({"output", "sessions", "apply_to", "epochs", "patience", "seed",
+                        "validation_fraction", "batch_size"});
+  PlanTrainOptions& out = plan.train;
+  const std::string output = train.Get<std::string>("output");
+  if (output.empty()) train.Fail("output", "expected a file name (the network .npz)");
+  out.output = Resolve(plan.output, output);
+  if (train.Has("sessions")) {
+    out.sessions = SessionNames(train, "sessions", plan);
+    if (out.sessions.empty()) train.Fail("sessions", "expected at least one session to train on");
+  } else {
+    for (const PlanSession& s : plan.sessions) out.sessions.push_back(s.name);
+  }
+  if (train.Has("apply_to")) out.apply_to = SessionNames(train, "apply_to", plan);
+  out.epochs = Ranged(train, "epochs", 300, 1, 100000);
+  out.patience = Ranged(train, "patience", 30, 1, 100000);
+  out.seed = train.GetOr<uint64_t>("seed", 1);
+  out.validation_fraction = Ranged(train, "validation_fraction", 0.2, 0.0, 0.9);
+  out.batch_size = Ranged(train, "batch_size", 64, 1, 100000);
+  // One network for one model: every session it touches uses the same model file.
+  const fs::path& model = plan.sessions[plan.SessionIndex(out.sessions[0])].model;
+  for (const std::string key : {"sessions", "apply_to"}) {
+    const std::vector<std::string>& names = key == "sessions" ? out.sessions : out.apply_to;
+    for (size_t i = 0; i < names.size(); ++i) {
+      if (plan.sessions[plan.SessionIndex(names[i])].model != model) {
+        train.Fail(fmt::format("{}/{}", key, i),
+                   fmt::format("expected a session with the same model as \"{}\" (one network "
+                               "is trained for one model)", out.sessions[0]));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::string BatchStepName(BatchStep step) {
@@ -154,6 +219,7 @@ std::string BatchStepName(BatchStep step) {
     case BatchStep::kReconstruct: return "reconstruct";
     case BatchStep::kLabel: return "label";
     case BatchStep::kFit: return "fit";
+    case BatchStep::kTrain: return "train";
   }
   return "?";
 }
@@ -162,17 +228,27 @@ bool BatchPlan::Has(BatchStep step) const {
   return std::find(steps.begin(), steps.end(), step) != steps.end();
 }
 
+size_t BatchPlan::SessionIndex(const std::string& name) const {
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    if (sessions[i].name == name) return i;
+  }
+  throw NotFound("the batch plan " + file.string() + " has no session '" + name + "'");
+}
+
 BatchPlan ParseBatchPlan(const nlohmann::json& document, const fs::path& file) {
   const std::string name = file.string();
   const JsonReader root(document, name);
   if (!document.is_object()) root.Fail("", "expected a JSON object (a footscan batch plan)");
-  root.ExpectOnlyKeys({"format", "version", "output", "steps", "sessions", "options", "executor"});
+  root.ExpectOnlyKeys(
+      {"format", "version", "output", "steps", "sessions", "options", "train", "executor"});
   if (root.Get<std::string>("format") != kBatchPlanFormat) {
     root.Fail("format", fmt::format("expected \"{}\"", kBatchPlanFormat));
   }
-  if (root.Get<int>("version") != kBatchPlanVersion) {
-    root.Fail("version", fmt::format("expected {} (this footscan reads version {})",
-                                     kBatchPlanVersion, kBatchPlanVersion));
+  const int version = root.Get<int>("version");
+  if (version < kBatchPlanMinVersion || version > kBatchPlanVersion) {
+    root.Fail("version", fmt::format("expected {} to {} (this footscan reads versions {} to {})",
+                                     kBatchPlanMinVersion, kBatchPlanVersion,
+                                     kBatchPlanMinVersion, kBatchPlanVersion));
   }
   BatchPlan plan;
   plan.file = fs::absolute(file).lexically_normal();
@@ -190,6 +266,7 @@ BatchPlan ParseBatchPlan(const nlohmann::json& document, const fs::path& file) {
     }
   }
   ParseOptions(root, plan);
+  ParseTrain(root, version, plan);
   ParseExecutor(root, plan.executor);
   return plan;
 }
@@ -219,6 +296,16 @@ nlohmann::json BatchPlan::ToJson() const {
                  {"transfer_radius_m", label.transfer_radius_m},
                  {"transfer_max_height_m", label.transfer_max_height_m}}},
       {"fit", {{"num_betas", fit.num_betas}, {"shape_frames", fit.shape_frames}}}};
+  if (Has(BatchStep::kTrain)) {
+    json["train"] = {{"output", train.output.string()},
+                     {"sessions", train.sessions},
+                     {"apply_to", train.apply_to},
+                     {"epochs", train.epochs},
+                     {"patience", train.patience},
+                     {"seed", train.seed},
+                     {"validation_fraction", train.validation_fraction},
+                     {"batch_size", train.batch_size}};
+  }
   json["executor"] = {{"frames_per_task", executor.frames_per_task},
                       {"retries", executor.retries},
                       {"threads", executor.threads},

@@ -1,13 +1,16 @@
 // A batch plan (docs/batch.md, "Plan file"): which sessions to process with which rig, which
-// steps (reconstruct, label, fit), the options of each step, where the outputs go, and how the
-// work is cut into tasks (frames per task, retries). Versioned JSON, read and validated here:
-// every error names the file, the JSON path and what was expected.
+// steps (reconstruct, label, fit, train), the options of each step, where the outputs go, and
+// how the work is cut into tasks (frames per task, retries). Versioned JSON, read and validated
+// here: every error names the file, the JSON path and what was expected. Version 2 added the
+// train step (the deformation network from the plan's fits, optionally applied to sessions);
+// version 1 plans still read.
 //
-//   {"format": "footscan-batch-plan", "version": 1, "output": "batch-out",
-//    "steps": ["reconstruct", "label", "fit"],
+//   {"format": "footscan-batch-plan", "version": 2, "output": "batch-out",
+//    "steps": ["reconstruct", "label", "fit", "train"],
 //    "sessions": [{"name": "s01", "path": "sessions/s01", "calibration": "rig.json",
 //                  "frames": "0:200", "side": "auto"}],
 //    "options": {"reconstruct": {...}, "label": {...}, "fit": {...}},
+//    "train": {"output": "deformer.npz", "sessions": ["s01"], "apply_to": ["s02"]},
 //    "executor": {"frames_per_task": 64, "retries": 2, "slurm": {...}}}
 //
 // Relative paths are relative to the plan file's folder.
@@ -25,9 +28,10 @@
 namespace footscan {
 
 inline constexpr std::string_view kBatchPlanFormat = "footscan-batch-plan";
-inline constexpr int kBatchPlanVersion = 1;
+inline constexpr int kBatchPlanVersion = 2;     // written
+inline constexpr int kBatchPlanMinVersion = 1;  // still read (no train step)
 
-enum class BatchStep { kReconstruct, kLabel, kFit };
+enum class BatchStep { kReconstruct, kLabel, kFit, kTrain };
 std::string BatchStepName(BatchStep step);
 
 // One session (or one frame range of it) to process.
@@ -50,6 +54,19 @@ struct PlanReconOptions {
 struct PlanFitOptions {
   int num_betas = -1;                // shape coefficients fitted (-1: all of the model's)
   int shape_frames = 4;              // frames of the per-sequence shape estimate, [1, 1000]
+};
+
+// The train step: the deformation network (fitting/deformer_training.h) trained on the linear
+// fits of `sessions`, then the sessions of `apply_to` refitted with it (OUT/<s>/fit-deformer).
+struct PlanTrainOptions {
+  std::filesystem::path output;          // the network .npz (relative: to the plan's output)
+  std::vector<std::string> sessions;     // plan session names trained on (default: all)
+  std::vector<std::string> apply_to;     // plan session names refitted with the network
+  int epochs = 300;                      // maximum epochs, [1, 100000]
+  int patience = 30;                     // early-stopping patience (epochs), [1, 100000]
+  uint64_t seed = 1;                     // initialisation, shuffling and split seed
+  double validation_fraction = 0.2;      // samples held out as whole sessions, [0, 0.9]
+  int batch_size = 64;                   // samples per Adam step, [1, 100000]
 };
 
 struct SlurmSettings {
@@ -77,9 +94,12 @@ struct BatchPlan {
   PlanReconOptions reconstruct;
   ContactLabelOptions label;
   PlanFitOptions fit;
+  PlanTrainOptions train;            // with the train step
   ExecutorSettings executor;
 
   bool Has(BatchStep step) const;
+  // Index into sessions of a name (NotFound when it has none).
+  size_t SessionIndex(const std::string& name) const;
   nlohmann::json ToJson() const;     // the plan as read, paths absolute (written to OUT/plan.json)
 };
 

@@ -85,8 +85,12 @@ TEST(BatchPlanTest, BadPlansNameFileFieldAndExpectation) {
   plan["steps"] = {"reconstruct", "fit", "label"};
   EXPECT_THAT(ErrorOf(plan), HasSubstr("/steps/2: steps must be in the order"));
   plan = MinimalPlan();
-  plan["steps"] = {"reconstruct", "train"};
-  EXPECT_THAT(ErrorOf(plan), HasSubstr("/steps/1: expected \"reconstruct\", \"label\" or \"fit\""));
+  plan["steps"] = {"reconstruct", "refit"};
+  EXPECT_THAT(ErrorOf(plan),
+              HasSubstr("/steps/1: expected \"reconstruct\", \"label\", \"fit\" or \"train\""));
+  plan = MinimalPlan();
+  plan["version"] = 3;
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/version: expected 1 to 2"));
   plan = MinimalPlan();
   plan["sessions"][0]["name"] = "a/b";
   EXPECT_THAT(ErrorOf(plan), HasSubstr("/sessions/0/name: expected 1 to 64 characters"));
@@ -112,6 +116,90 @@ TEST(BatchPlanTest, BadPlansNameFileFieldAndExpectation) {
   plan["sessions"] = nlohmann::json::array();
   EXPECT_THAT(ErrorOf(plan), HasSubstr("/sessions: expected at least one session"));
   EXPECT_THROW(ReadBatchPlan("/nonexistent/plan.json"), IoError);
+}
+
+// Version 2: two sessions of the same recording trained on, a third refitted with the network.
+nlohmann::json TrainPlan() {
+  nlohmann::json plan = MinimalPlan();
+  plan["version"] = 2;
+  plan["steps"] = {"reconstruct", "label", "fit", "train"};
+  plan["sessions"] = {{{"name", "a"}, {"path", "rec"}, {"calibration", "rig.json"}, {"frames", "0:2"}},
+                      {{"name", "b"}, {"path", "rec"}, {"calibration", "rig.json"}, {"frames", "2:4"}},
+                      {{"name", "c"}, {"path", "rec2"}, {"calibration", "rig.json"}}};
+  plan["train"] = {{"output", "net/deformer.npz"}, {"sessions", {"a", "b"}},
+                   {"apply_to", {"c"}}, {"epochs", 5}, {"validation_fraction", 0.5}};
+  return plan;
+}
+
+TEST(BatchPlanTest, TrainStepReadsBackWithDefaults) {
+  const BatchPlan plan = ParseBatchPlan(TrainPlan(), "/data/plan.json");
+  EXPECT_TRUE(plan.Has(BatchStep::kTrain));
+  EXPECT_EQ(plan.train.output, "/data/out/net/deformer.npz");  // relative to the output
+  EXPECT_EQ(plan.train.sessions, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(plan.train.apply_to, std::vector<std::string>{"c"});
+  EXPECT_EQ(plan.train.epochs, 5);
+  EXPECT_EQ(plan.train.patience, 30);
+  EXPECT_EQ(plan.train.seed, 1u);
+  EXPECT_DOUBLE_EQ(plan.train.validation_fraction, 0.5);
+  EXPECT_EQ(plan.SessionIndex("c"), 2u);
+  EXPECT_THROW(plan.SessionIndex("d"), NotFound);
+  const BatchPlan back = ParseBatchPlan(plan.ToJson(), "/data/plan.json");
+  EXPECT_EQ(back.ToJson(), plan.ToJson());
+  EXPECT_EQ(plan.ToJson()["version"], 2);
+  // Without "sessions" the network trains on every session.
+  nlohmann::json json = TrainPlan();
+  json["train"].erase("sessions");
+  EXPECT_EQ(ParseBatchPlan(json, "/data/plan.json").train.sessions,
+            (std::vector<std::string>{"a", "b", "c"}));
+  // Version 1 plans (no train step) still read, and write as version 2.
+  const BatchPlan v1 = ParseBatchPlan(MinimalPlan(), "/data/plan.json");
+  EXPECT_FALSE(v1.Has(BatchStep::kTrain));
+  EXPECT_FALSE(v1.ToJson().contains("train"));
+}
+
+TEST(BatchPlanTest, BadTrainStepsNameTheField) {
+  nlohmann::json plan = TrainPlan();
+  plan["version"] = 1;
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/data/plan.json: /train: the train step needs plan version 2"));
+  plan = TrainPlan();
+  plan["steps"] = {"reconstruct", "train"};
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/steps/1: the train step needs the fit step"));
+  plan = TrainPlan();
+  plan["steps"] = {"reconstruct", "fit", "train", "label"};
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/steps/3: steps must be in the order reconstruct, label, "
+                                       "fit, train"));
+  plan = TrainPlan();
+  plan.erase("train");
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train: expected the train step's settings"));
+  plan = TrainPlan();
+  plan["steps"] = {"reconstruct", "fit"};
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train: expected no train settings"));
+  plan = TrainPlan();
+  plan["train"]["sessions"] = {"a", "x"};
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/sessions/1: expected the name of a session of the "
+                                       "plan, got \"x\""));
+  plan = TrainPlan();
+  plan["train"]["apply_to"] = {"c", "c"};
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/apply_to/1: session \"c\" listed twice"));
+  plan = TrainPlan();
+  plan["train"]["sessions"] = nlohmann::json::array();
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/sessions: expected at least one session"));
+  plan = TrainPlan();
+  plan["train"]["epochs"] = 0;
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/epochs: expected a value in [1, 100000], got 0"));
+  plan = TrainPlan();
+  plan["train"]["validation_fraction"] = 0.95;
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/validation_fraction: expected a value in [0, 0.9]"));
+  plan = TrainPlan();
+  plan["train"]["ouput"] = "typo.npz";
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/ouput"));
+  plan = TrainPlan();
+  plan["train"]["output"] = "";
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/output: expected a file name"));
+  plan = TrainPlan();
+  plan["sessions"][2]["model"] = "other.npz";
+  EXPECT_THAT(ErrorOf(plan), HasSubstr("/train/apply_to/0: expected a session with the same model "
+                                       "as \"a\""));
 }
 
 }  // namespace

@@ -5,9 +5,6 @@
 
 #include <chrono>
 #include <cstdlib>
-#include <map>
-#include <memory>
-#include <mutex>
 #include <sstream>
 
 #include "calib/rig_io.h"
@@ -16,8 +13,6 @@
 #include "core/json_io.h"
 #include "core/logging.h"
 #include "core/mesh_io.h"
-#include "fitting/foot_model_builder.h"
-#include "fitting/supr_io.h"
 #include "pipeline/batch_fit.h"
 
 namespace footscan {
@@ -48,46 +43,6 @@ void MaybeInjectFailure(const BatchPlan& plan, const std::string& id) {
     WriteFileAtomic(marker, "FOOTSCAN_BATCH_FAIL_ONCE\n");
     throw Error("injected failure (FOOTSCAN_BATCH_FAIL_ONCE=" + id + "), once");
   }
-}
-
-// The right-foot model of a session, loaded once per process per file.
-std::shared_ptr<const SuprModel> RightModel(const fs::path& file) {
-  static std::mutex mutex;
-  static std::map<fs::path, std::shared_ptr<const SuprModel>> cache;
-  std::lock_guard lock(mutex);
-  auto& model = cache[file];
-  if (model) return model;
-  model = LoadRightFootModel(file.string());
-  return model;
-}
-
-SequenceFitOptions FitOptionsFor(const BatchPlan& plan, const PlanSession& session) {
-  SequenceFitOptions options;
-  options.side = session.side;
-  options.first_frame.num_betas = plan.fit.num_betas;
-  options.tracking.num_betas = plan.fit.num_betas;
-  options.shape_frames = plan.fit.shape_frames;
-  options.progress = false;
-  options.first_frame.contact = plan.label;
-  options.tracking.contact = plan.label;
-  return options;
-}
-
-// The reconstructed frames ("ok" records with their mesh) of some recon chunks, in order.
-SequenceInput ReconInput(const BatchPlan& plan, const BatchTask& task,
-                         const std::vector<const BatchTask*>& chunks) {
-  auto files = std::make_shared<std::vector<fs::path>>();
-  SequenceInput input;
-  for (const BatchTask* chunk : chunks) {
-    const fs::path dir = ReconChunkDir(plan, task.session, chunk->chunk);
-    for (const ReconFrameRecord& record : ReadReconFrameRecords(dir)) {
-      if (record.status != ReconFrameStatus::kOk) continue;
-      input.framesets.push_back(record.frameset);
-      files->push_back(dir / "frames" / record.mesh_file);
-    }
-  }
-  input.load = [files](size_t i) { return ReadMesh(files->at(i)); };
-  return input;
 }
 
 void LabelFrames(const BatchPlan& plan, const BatchTask& task, const fs::path& recon_dir) {
@@ -135,60 +90,6 @@ void RunRecon(const BatchPlan& plan, const BatchTask& task, TaskRecord& out) {
     }
   }
   if (plan.Has(BatchStep::kLabel)) LabelFrames(plan, task, dir);
-}
-
-fs::path ShapeFile(const BatchPlan& plan, size_t session) {
-  return FitDir(plan, session) / "shape.json";
-}
-
-void RunShape(const BatchPlan& plan, const TaskGraph& graph, const BatchTask& task,
-              TaskRecord& out) {
-  const PlanSession& session = plan.sessions[task.session];
-  const SequenceInput input = ReconInput(plan, task, graph.Group(task.session, TaskKind::kRecon));
-  const SequenceShape shape = EstimateSequenceShape(input, RightModel(session.model),
-                                                    FitOptionsFor(plan, session));
-  fs::create_directories(FitDir(plan, task.session));
-  WriteJsonFileAtomic(ShapeFile(plan, task.session), shape.ToJson());
-  out.frames_computed = out.frames_ok = static_cast<int>(shape.framesets.size());
-  out.frame_errors = shape.errors;
-}
-
-SequenceShape ReadShape(const BatchPlan& plan, size_t session) {
-  const fs::path file = ShapeFile(plan, session);
-  return SequenceShape::FromJson(ReadJsonFile(file), file.string());
-}
-
-void RunFit(const BatchPlan& plan, const TaskGraph& graph, const BatchTask& task,
-            TaskRecord& out) {
-  const PlanSession& session = plan.sessions[task.session];
-  const std::vector<const BatchTask*> recon = graph.Group(task.session, TaskKind::kRecon);
-  const SequenceInput input = ReconInput(plan, task, {recon.at(static_cast<size_t>(task.chunk))});
-  const ChunkFitSummary summary =
-      FitChunk(input, 0, input.framesets.size(), RightModel(session.model),
-               ReadShape(plan, task.session), FitOptionsFor(plan, session),
-               FitDir(plan, task.session));
-  out.frames_computed = summary.num_fitted + summary.num_failed;
-  out.frames_skipped = summary.num_resumed;
-  out.frames_ok = summary.num_fitted + summary.num_resumed;
-  out.frames_failed = summary.num_failed;
-  for (const std::string& e : summary.errors) out.frame_errors.push_back(e);
-}
-
-void RunFinish(const BatchPlan& plan, const TaskGraph& graph, const BatchTask& task,
-               TaskRecord& out) {
-  const PlanSession& session = plan.sessions[task.session];
-  const SequenceInput input = ReconInput(plan, task, graph.Group(task.session, TaskKind::kRecon));
-  const nlohmann::json info = {{"session", session.path.string()},
-                               {"recon", (SessionOutputDir(plan, task.session) / "recon").string()},
-                               {"model_file", session.model.empty() ? "built-in"
-                                                                    : session.model.string()},
-                               {"batch_plan", plan.file.string()}};
-  const SequenceShape shape = ReadShape(plan, task.session);
-  const SequenceFitSummary summary =
-      WriteFitSummary(input.framesets, shape, SideFootModel(RightModel(session.model), shape.side)->name,
-                      FitOptionsFor(plan, session), FitDir(plan, task.session), info);
-  out.frames_ok = summary.num_fitted;
-  out.frames_failed = summary.num_failed;
 }
 
 }  // namespace
@@ -260,9 +161,11 @@ TaskRecord RunBatchTask(const BatchPlan& plan, const TaskGraph& graph, const Bat
     MaybeInjectFailure(plan, task.id);
     switch (task.kind) {
       case TaskKind::kRecon: RunRecon(plan, task, record); break;
-      case TaskKind::kShape: RunShape(plan, graph, task, record); break;
-      case TaskKind::kFit: RunFit(plan, graph, task, record); break;
-      case TaskKind::kFinish: RunFinish(plan, graph, task, record); break;
+      case TaskKind::kShape: RunShapeTask(plan, graph, task, record); break;
+      case TaskKind::kFit: RunFitTask(plan, graph, task, record); break;
+      case TaskKind::kFinish: RunFinishTask(plan, graph, task, record); break;
+      case TaskKind::kTrain: RunTrainTask(plan, graph, task, record); break;
+      case TaskKind::kApply: RunApplyTask(plan, graph, task, record); break;
     }
     record.ok = true;
   } catch (const std::exception& e) {

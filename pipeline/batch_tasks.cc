@@ -15,6 +15,8 @@ std::string TaskKindName(TaskKind kind) {
     case TaskKind::kShape: return "shape";
     case TaskKind::kFit: return "fit";
     case TaskKind::kFinish: return "finish";
+    case TaskKind::kTrain: return "train";
+    case TaskKind::kApply: return "apply";
   }
   return "?";
 }
@@ -25,7 +27,7 @@ const BatchTask& TaskGraph::Find(const std::string& id) const {
   }
   throw NotFound("the batch plan has no task '" + id +
                  "' (tasks are <session>/recon/<k>, <session>/shape, <session>/fit/<k>, "
-                 "<session>/finish)");
+                 "<session>/finish, train, <session>/apply)");
 }
 
 std::vector<const BatchTask*> TaskGraph::Group(size_t session, TaskKind kind) const {
@@ -42,6 +44,18 @@ std::vector<const BatchTask*> TaskGraph::Dependencies(const BatchTask& task) con
     case TaskKind::kShape: return Group(task.session, TaskKind::kRecon);
     case TaskKind::kFit: return Group(task.session, TaskKind::kShape);
     case TaskKind::kFinish: return Group(task.session, TaskKind::kFit);
+    case TaskKind::kTrain: {
+      std::vector<const BatchTask*> finishes;
+      for (size_t s : train_sessions) {
+        for (const BatchTask* t : Group(s, TaskKind::kFinish)) finishes.push_back(t);
+      }
+      return finishes;
+    }
+    case TaskKind::kApply: {
+      std::vector<const BatchTask*> before = Group(session_count, TaskKind::kTrain);
+      for (const BatchTask* t : Group(task.session, TaskKind::kShape)) before.push_back(t);
+      return before;
+    }
   }
   return {};
 }
@@ -84,6 +98,25 @@ TaskGraph BuildTaskGraph(const BatchPlan& plan) {
     for (size_t k = 0; k < chunks.size(); ++k) add(TaskKind::kFit, static_cast<int>(k), chunks[k]);
     add(TaskKind::kFinish, -1, {first, end});
   }
+  graph.session_count = plan.sessions.size();
+  if (!plan.Has(BatchStep::kTrain)) return graph;
+  BatchTask train;
+  train.id = std::string(kTrainTaskId);
+  train.kind = TaskKind::kTrain;
+  train.session = plan.sessions.size();
+  graph.tasks.push_back(train);
+  for (const std::string& name : plan.train.sessions) {
+    graph.train_sessions.push_back(plan.SessionIndex(name));
+  }
+  for (const std::string& name : plan.train.apply_to) {
+    const size_t s = plan.SessionIndex(name);
+    BatchTask apply;
+    apply.id = name + "/" + TaskKindName(TaskKind::kApply);
+    apply.kind = TaskKind::kApply;
+    apply.session = s;
+    apply.frames = graph.Group(s, TaskKind::kFinish).at(0)->frames;
+    graph.tasks.push_back(apply);
+  }
   return graph;
 }
 
@@ -101,6 +134,14 @@ std::filesystem::path LabelDir(const BatchPlan& plan, size_t session) {
 
 std::filesystem::path FitDir(const BatchPlan& plan, size_t session) {
   return SessionOutputDir(plan, session) / "fit";
+}
+
+std::filesystem::path DeformerFitDir(const BatchPlan& plan, size_t session) {
+  return SessionOutputDir(plan, session) / "fit-deformer";
+}
+
+std::filesystem::path TrainInputDir(const BatchPlan& plan, size_t session) {
+  return plan.output / "train" / plan.sessions.at(session).name;
 }
 
 std::filesystem::path TaskRecordFile(const BatchPlan& plan, const std::string& task_id) {

@@ -40,7 +40,7 @@ BatchSummary RunLocalBatch(const BatchPlan& plan, const LocalExecutorOptions& op
   std::map<std::string, bool> done;  // task id -> succeeded
   std::mutex mutex;
   ProgressReporter progress("batch", graph.tasks.size(), options.progress);
-  for (TaskKind kind : {TaskKind::kRecon, TaskKind::kShape, TaskKind::kFit, TaskKind::kFinish}) {
+  for (TaskKind kind : kTaskKindOrder) {
     std::vector<const BatchTask*> stage;
     for (const BatchTask& task : graph.tasks) {
       if (task.kind == kind) stage.push_back(&task);

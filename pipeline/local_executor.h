@@ -1,5 +1,6 @@
 // The local executor (docs/batch.md): every task of a plan on this machine, stage by stage
-// (all sessions' recon chunks, then the shape estimates, the fit chunks, the fit summaries):
+// (all sessions' recon chunks, then the shape estimates, the fit chunks, the fit summaries,
+// the deformer training and its refits: kTaskKindOrder):
 // recon tasks one after the other, each parallel inside (frames_in_flight framesets and
 // parallel stages), the other stages' tasks in parallel on the thread pool. Resumable:
 // a task whose record says "ok" is skipped and a task interrupted by a crash or Ctrl-C resumes

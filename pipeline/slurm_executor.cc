@@ -23,15 +23,26 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-// One session's stage: one array job, one element per task (index = chunk, 0 for single).
+// One session's stage (or the plan's train stage): one array job, one element per task
+// (index = chunk, 0 for single).
 struct Stage {
   size_t session = 0;
   TaskKind kind = TaskKind::kRecon;
   std::vector<const BatchTask*> tasks;  // by element index
   fs::path script;
   std::string job;                       // the array job of the first submission
-  int upstream = -1;                     // the stage it depends on (index), -1: none
+  std::vector<int> upstreams;            // the stages it depends on (indices)
 };
+
+bool DependsOn(const Stage& stage, size_t upstream) {
+  return std::find(stage.upstreams.begin(), stage.upstreams.end(), static_cast<int>(upstream)) !=
+         stage.upstreams.end();
+}
+
+// "s01" for a session's stages, "plan" for the train stage (it has no session).
+std::string StageOwner(const BatchPlan& plan, const Stage& stage) {
+  return stage.session < plan.sessions.size() ? plan.sessions[stage.session].name : "plan";
+}
 
 // What the executor tracks per task.
 struct TaskState {
@@ -52,7 +63,7 @@ std::string SelfExecutable() {
 
 void WriteScript(const BatchPlan& plan, const Stage& stage, const std::string& footscan) {
   const SlurmSettings& slurm = plan.executor.slurm;
-  const std::string name = plan.sessions[stage.session].name;
+  const std::string name = StageOwner(plan, stage);
   const std::string kind = TaskKindName(stage.kind);
   const fs::path logs = plan.output / "slurm" / "logs";
   fs::create_directories(logs);
@@ -68,7 +79,7 @@ void WriteScript(const BatchPlan& plan, const Stage& stage, const std::string& f
   if (!slurm.partition.empty()) text += fmt::format("#SBATCH --partition={}\n", slurm.partition);
   text += "set -eu\n";
   const std::string task = chunked ? fmt::format("{}/{}/${{SLURM_ARRAY_TASK_ID}}", name, kind)
-                                   : fmt::format("{}/{}", name, kind);
+                                   : stage.tasks.at(0)->id;
   text += fmt::format(
       "exec {} batch run-task {} --task \"{}\" --attempt \"${{FOOTSCAN_BATCH_ATTEMPT:-1}}\" "
       "--threads {} --quiet\n",
@@ -117,22 +128,38 @@ class SlurmRun {
 };
 
 void SlurmRun::BuildStages() {
+  // Adds a stage of `session`'s `kind` tasks after `upstreams`; its index, -1 when it is empty.
+  auto add = [&](size_t session, TaskKind kind, std::vector<int> upstreams) {
+    Stage stage;
+    stage.session = session;
+    stage.kind = kind;
+    stage.tasks = graph_.Group(session, kind);
+    if (stage.tasks.empty()) return -1;
+    stage.script = plan_.output / "slurm" /
+                   fmt::format("{}.{}.sbatch", StageOwner(plan_, stage), TaskKindName(kind));
+    stage.upstreams = std::move(upstreams);
+    for (const BatchTask* task : stage.tasks) stage_of_[task->id] = stages_.size();
+    stages_.push_back(std::move(stage));
+    return static_cast<int>(stages_.size() - 1);
+  };
+  std::vector<int> shape(plan_.sessions.size(), -1), finish(plan_.sessions.size(), -1);
   for (size_t s = 0; s < plan_.sessions.size(); ++s) {
     int previous = -1;
     for (TaskKind kind : {TaskKind::kRecon, TaskKind::kShape, TaskKind::kFit, TaskKind::kFinish}) {
-      Stage stage;
-      stage.session = s;
-      stage.kind = kind;
-      stage.tasks = graph_.Group(s, kind);
-      if (stage.tasks.empty()) continue;
-      stage.script = plan_.output / "slurm" /
-                     fmt::format("{}.{}.sbatch", plan_.sessions[s].name, TaskKindName(kind));
-      stage.upstream = previous;
-      previous = static_cast<int>(stages_.size());
-      for (const BatchTask* task : stage.tasks) stage_of_[task->id] = stages_.size();
-      stages_.push_back(std::move(stage));
+      const int index = add(s, kind, previous < 0 ? std::vector<int>{} : std::vector<int>{previous});
+      if (index < 0) continue;
+      previous = index;
+      if (kind == TaskKind::kShape) shape[s] = index;
+      if (kind == TaskKind::kFinish) finish[s] = index;
     }
   }
+  // The train stage after the fit summaries of its sessions; each apply stage after it and
+  // after its session's shape.
+  std::vector<int> train_upstreams;
+  for (size_t s : graph_.train_sessions) train_upstreams.push_back(finish.at(s));
+  const int train = add(plan_.sessions.size(), TaskKind::kTrain, train_upstreams);
+  if (train < 0) return;
+  for (size_t s = 0; s < plan_.sessions.size(); ++s) add(s, TaskKind::kApply, {train, shape[s]});
 }
 
 // Jobs of an interrupted earlier executor would run beside the new ones: cancel them (their
@@ -160,12 +187,13 @@ void SlurmRun::SaveJobs() const {
 }
 
 std::string SlurmRun::PendingUpstream(const Stage& stage) const {
-  if (stage.upstream < 0) return "";
   std::string refs;
-  for (const BatchTask* task : stages_[static_cast<size_t>(stage.upstream)].tasks) {
-    const TaskState& state = states_.at(task->id);
-    if (state.ref.empty() || state.state == "COMPLETED" || state.state == "DONE") continue;
-    refs += (refs.empty() ? "" : ":") + state.ref;
+  for (int upstream : stage.upstreams) {
+    for (const BatchTask* task : stages_[static_cast<size_t>(upstream)].tasks) {
+      const TaskState& state = states_.at(task->id);
+      if (state.ref.empty() || state.state == "COMPLETED" || state.state == "DONE") continue;
+      refs += (refs.empty() ? "" : ":") + state.ref;
+    }
   }
   return refs;
 }
@@ -214,9 +242,9 @@ void SlurmRun::Resubmit(const BatchTask& task, TaskState& state) {
   Event(fmt::format("{} ({}) {}: resubmitted as {} (attempt {} of {})", task.id, old, state.error,
                     state.ref, state.attempts, 1 + plan_.executor.retries));
   // The next stage waits for the new element instead of the failed one.
+  const size_t stage_index = stage_of_.at(task.id);
   for (const Stage& next : stages_) {
-    if (next.upstream < 0 || &stages_[static_cast<size_t>(next.upstream)] != &stage) continue;
-    if (next.job.empty()) continue;
+    if (!DependsOn(next, stage_index) || next.job.empty()) continue;
     const std::string dependency = PendingUpstream(next);
     const CommandResult update = RunShellCommand(
         fmt::format("scontrol update JobId={} Dependency=afterok:{}", next.job, dependency));
@@ -227,7 +255,7 @@ void SlurmRun::Resubmit(const BatchTask& task, TaskState& state) {
 
 void SlurmRun::Block(size_t stage_index, const std::string& reason) {
   for (size_t i = 0; i < stages_.size(); ++i) {
-    if (stages_[i].upstream != static_cast<int>(stage_index)) continue;
+    if (!DependsOn(stages_[i], stage_index)) continue;
     for (const BatchTask* task : stages_[i].tasks) {
       TaskState& state = states_[task->id];
       if (state.final) continue;
