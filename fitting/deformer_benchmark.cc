@@ -50,6 +50,7 @@ void BM_DeformerTrainEpoch(benchmark::State& state) {
   DeformerTrainOptions options;
   options.max_epochs = 1;
   options.validation_fraction = 0.0;
+  options.allow_no_validation = true;  // speed of an epoch only
   options.threads = threads;
   options.chunk_size = chunk_size;
   for (auto _ : state) {

@@ -147,8 +147,9 @@ DeformerDataset BuildDeformerDataset(const std::vector<std::filesystem::path>& f
         errors[i] = e.what();
       }
     });
-    const std::string group = fit_dir.filename().empty() ? fit_dir.parent_path().filename().string()
-                                                         : fit_dir.filename().string();
+    // One group per run, named by its path (runs are often all called `fit`).
+    std::string group = fit_dir.lexically_normal().generic_string();
+    while (group.size() > 1 && group.back() == '/') group.pop_back();
     for (size_t i = 0; i < records.size(); ++i) {
       if (!samples[i]) {
         ++sum.num_skipped;

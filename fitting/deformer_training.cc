@@ -40,36 +40,86 @@ struct Split {
   std::vector<std::string> validation_groups;
 };
 
+// "3 samples in 1 group ('a', ...)" for messages naming the dataset.
+std::string DescribeDataset(const DeformerDataset& data, size_t num_groups) {
+  std::string names;
+  for (size_t g = 0; g < data.group_names.size() && g < 3; ++g) {
+    names += (g == 0 ? "'" : ", '") + data.group_names[g] + "'";
+  }
+  if (data.group_names.size() > 3) names += ", ...";
+  return fmt::format("{} samples in {} group(s) ({})", data.num_samples(), num_groups, names);
+}
+
 Split SplitByGroup(const DeformerDataset& data, const DeformerTrainOptions& options) {
   std::vector<int> group_ids(data.groups);
   std::sort(group_ids.begin(), group_ids.end());
   group_ids.erase(std::unique(group_ids.begin(), group_ids.end()), group_ids.end());
-  std::set<int> held_out;
-  if (options.validation_fraction > 0.0) {
-    if (group_ids.size() < 2) {
-      throw InvalidArgument(fmt::format(
-          "TrainDeformer: the dataset has {} group(s); a validation split holds out whole "
-          "groups, so it needs at least 2 (add sequences or set validation_fraction = 0)",
-          group_ids.size()));
-    }
-    std::mt19937_64 rng(options.seed ^ 0x9e3779b97f4a7c15ull);
-    std::shuffle(group_ids.begin(), group_ids.end(), rng);
-    std::vector<int> group_size(data.group_names.size(), 0);
-    for (int g : data.groups) ++group_size[g];
-    const double wanted = options.validation_fraction * data.num_samples();
-    int taken = 0;
-    // Hold out groups until the fraction is reached, always keeping one for training.
-    for (size_t k = 0; k + 1 < group_ids.size() && taken < wanted; ++k) {
-      held_out.insert(group_ids[k]);
-      taken += group_size[group_ids[k]];
-    }
-  }
   Split split;
+  if (options.validation_fraction <= 0.0) {
+    if (!options.allow_no_validation) {
+      throw InvalidArgument(fmt::format(
+          "TrainDeformer: the dataset of {} would be trained without held-out samples "
+          "(validation_fraction = 0): the training loss alone lets the network memorise it; set "
+          "validation_fraction > 0 or allow_no_validation (footscan train-deformer "
+          "--no-validation)",
+          DescribeDataset(data, group_ids.size())));
+    }
+    split.train.resize(data.num_samples());
+    std::iota(split.train.begin(), split.train.end(), 0);
+    return split;
+  }
+  if (group_ids.size() < 2) {
+    // One sequence: hold out its last frames, a contiguous block (neighbouring frames are
+    // nearly identical, so a random subset would measure memorisation, not generalisation).
+    const int n = data.num_samples();
+    const int held = std::max(1, static_cast<int>(std::lround(options.validation_fraction * n)));
+    if (n - held < 1) {
+      throw InvalidArgument(fmt::format(
+          "TrainDeformer: the dataset of {} is too small for a validation split (a training and "
+          "a held-out sample at least); record more frames or allow_no_validation",
+          DescribeDataset(data, group_ids.size())));
+    }
+    for (int i = 0; i < n; ++i) (i < n - held ? split.train : split.validation).push_back(i);
+    split.validation_groups.push_back(
+        fmt::format("{} (last {} of {} samples)", data.group_names[group_ids[0]], held, n));
+    return split;
+  }
+  std::mt19937_64 rng(options.seed ^ 0x9e3779b97f4a7c15ull);
+  std::shuffle(group_ids.begin(), group_ids.end(), rng);
+  std::vector<int> group_size(data.group_names.size(), 0);
+  for (int g : data.groups) ++group_size[g];
+  const double wanted = options.validation_fraction * data.num_samples();
+  std::set<int> held_out;
+  int taken = 0;
+  // Hold out groups until the fraction is reached, always keeping one for training.
+  for (size_t k = 0; k + 1 < group_ids.size() && taken < wanted; ++k) {
+    held_out.insert(group_ids[k]);
+    taken += group_size[group_ids[k]];
+  }
   for (int i = 0; i < data.num_samples(); ++i) {
     (held_out.count(data.groups[i]) ? split.validation : split.train).push_back(i);
   }
   for (int g : held_out) split.validation_groups.push_back(data.group_names[g]);
   return split;
+}
+
+// Zeroes the first-layer weights of inputs that are constant over the training columns: they
+// get no gradient, so their random initial weights would stay and turn an unseen value of the
+// input (another subject's betas) into noise in every prediction.
+int ZeroConstantInputWeights(const DeformerDataset& data, const std::vector<int>& columns,
+                             DeformerNetwork& network) {
+  const int ni = data.layout.input_size();
+  int zeroed = 0;
+  for (int i = 0; i < ni; ++i) {
+    const float first = data.inputs(i, columns[0]);
+    bool constant = true;
+    for (int c : columns) constant = constant && data.inputs(i, c) == first;
+    if (constant) {
+      network.layers()[0].weight.col(i).setZero();
+      ++zeroed;
+    }
+  }
+  return zeroed;
 }
 
 // Mean and floored standard deviation of the training inputs: scale = 1 / std.
@@ -165,6 +215,14 @@ double EvaluateLoss(const MlpLayers<float>& mlp, double slope, const Prepared& p
   return total / (static_cast<double>(n) * std::max(masked_vertices, 1));
 }
 
+// The minibatch size: options.batch_size, smaller (not below 8) when a small training split
+// would otherwise give fewer than min_batches_per_epoch Adam steps per epoch.
+int EffectiveBatchSize(const DeformerTrainOptions& options, int num_train) {
+  const int steps = options.min_batches_per_epoch;
+  const int per_epoch = (num_train + steps - 1) / steps;
+  return std::max(1, std::min(options.batch_size, std::max(8, per_epoch)));
+}
+
 // One chunk's buffers for a minibatch gradient.
 struct Chunk {
   Matrix<float> x, t;
@@ -185,7 +243,8 @@ class Trainer {
     row_mask_ = RowMask(network, &masked_vertices_);
     m_.SetZeroLike(mlp_);
     v_.SetZeroLike(mlp_);
-    const int max_chunks = (options.batch_size + options.chunk_size - 1) / options.chunk_size;
+    batch_size_ = EffectiveBatchSize(options, static_cast<int>(train.x.cols()));
+    const int max_chunks = (batch_size_ + options.chunk_size - 1) / options.chunk_size;
     chunks_.resize(max_chunks);
     for (Chunk& chunk : chunks_) chunk.grads.SetZeroLike(mlp_);
     order_.resize(train.x.cols());
@@ -198,8 +257,8 @@ class Trainer {
     std::shuffle(order_.begin(), order_.end(), rng);
     const int n = static_cast<int>(order_.size());
     double sum = 0.0;
-    for (int start = 0; start < n; start += options_.batch_size) {
-      const int bn = std::min(options_.batch_size, n - start);
+    for (int start = 0; start < n; start += batch_size_) {
+      const int bn = std::min(batch_size_, n - start);
       sum += Step(start, bn) * bn;
     }
     hyper_.learning_rate *= options_.learning_rate_decay;
@@ -248,6 +307,10 @@ class Trainer {
     for (size_t l = 0; l < mlp_.weights.size(); ++l) {
       deformer_internal::AdamStep(hyper_, step_, mlp_.weights[l], chunks_[0].grads.weights[l],
                                   m_.weights[l], v_.weights[l]);
+      // Decoupled weight decay (Loshchilov & Hutter 2019, AdamW), weights only.
+      if (decay_ > 0.0f) {
+        mlp_.weights[l] *= 1.0f - static_cast<float>(hyper_.learning_rate) * decay_;
+      }
       deformer_internal::AdamStep(hyper_, step_, mlp_.biases[l], chunks_[0].grads.biases[l],
                                   m_.biases[l], v_.biases[l]);
     }
@@ -256,6 +319,8 @@ class Trainer {
 
   const DeformerTrainOptions& options_;
   const Prepared& train_;
+  int batch_size_ = 1;
+  float decay_ = static_cast<float>(options_.weight_decay);
   MlpLayers<float> mlp_;
   double slope_;
   Vector<float> row_mask_;
@@ -284,6 +349,8 @@ void DeformerTrainOptions::Check() const {
   check.GreaterEqual("patience", patience, 1);
   check.InRange("min_improvement", min_improvement, 0.0, 0.5);
   check.InRange("threads", threads, 0, 4096);
+  check.GreaterEqual("weight_decay", weight_decay, 0.0);
+  check.InRange("min_batches_per_epoch", min_batches_per_epoch, 1, 1000000);
 }
 
 std::string DeformerTrainSummary::BriefReport() const {
@@ -306,7 +373,9 @@ nlohmann::json DeformerTrainSummary::ToJson() const {
           {"seconds", seconds},
           {"train_samples", train_samples},
           {"validation_samples", validation_samples},
-          {"validation_groups", validation_groups}};
+          {"validation_groups", validation_groups},
+          {"constant_inputs", constant_inputs},
+          {"batch_size", batch_size}};
 }
 
 DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
@@ -324,12 +393,18 @@ DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
   }
   if (dataset.num_samples() == 0) throw InvalidArgument("TrainDeformer: the dataset is empty");
   const Split split = SplitByGroup(dataset, options);
-  if (options.normalize_inputs) SetNormalization(dataset, split.train, network);
+  int zeroed_inputs = 0;
+  if (options.normalize_inputs) {
+    SetNormalization(dataset, split.train, network);
+    zeroed_inputs = ZeroConstantInputWeights(dataset, split.train, network);
+  }
 
   DeformerTrainSummary summary;
   summary.train_samples = static_cast<int>(split.train.size());
   summary.validation_samples = static_cast<int>(split.validation.size());
   summary.validation_groups = split.validation_groups;
+  summary.constant_inputs = zeroed_inputs;
+  summary.batch_size = EffectiveBatchSize(options, summary.train_samples);
   const double scale = network.output_scale_m();
   tbb::task_arena arena(options.threads > 0 ? options.threads : NumThreads());
   arena.execute([&] {

@@ -50,7 +50,14 @@ struct DeformerTrainOptions {
   double beta2 = 0.999;              // Adam second-moment decay, in [0, 1)
   double epsilon = 1e-8;             // Adam denominator guard, > 0
   double learning_rate_decay = 1.0;  // alpha multiplied by this after every epoch, in (0, 1]
-  double validation_fraction = 0.2;  // share of samples held out as whole groups, in [0, 0.9]
+  double validation_fraction = 0.2;  // share of samples held out (whole groups, or the last
+                                     // frames of a single group), in [0, 0.9]
+  bool allow_no_validation = false;  // true: validation_fraction = 0 is accepted (no held-out
+                                     // samples, the training loss decides); else an error
+  double weight_decay = 0.05;        // decoupled weight decay (AdamW) on the weights, not the
+                                     // biases: w -= alpha * weight_decay * w per step, >= 0
+  int min_batches_per_epoch = 4;     // the minibatch shrinks (down to 8 samples) so that an
+                                     // epoch of a small training split has this many steps, >= 1
   int patience = 30;                 // epochs without a better validation loss before stopping
   double min_improvement = 1e-4;     // relative decrease of the validation loss that counts
   bool normalize_inputs = true;      // set the network's input normalisation from the data
@@ -70,6 +77,8 @@ struct DeformerTrainSummary {
   int train_samples = 0;
   int validation_samples = 0;
   std::vector<std::string> validation_groups;  // names of the held-out groups
+  int constant_inputs = 0;  // inputs constant over the training split (first-layer weights 0)
+  int batch_size = 0;       // the minibatch size used (options.batch_size or smaller)
 
   std::string BriefReport() const;
   nlohmann::json ToJson() const;
@@ -78,6 +87,13 @@ struct DeformerTrainSummary {
 // Trains `network` in place (its layout must equal the dataset's); seeded and reproducible for
 // a given thread count; reports epochs and losses through `progress` (may be null; its total
 // should be options.max_epochs).
+// Refuses (InvalidArgument naming the dataset's groups and the counts) to train without
+// held-out samples unless options.allow_no_validation: a network that only follows its
+// training loss memorises a small set. With one group, the last validation_fraction of its
+// samples (a contiguous block of frames, dataset order) is held out. The first-layer weights
+// of inputs that are constant over the training split (e.g. the betas of a single subject, a
+// contact label never set) are zeroed: they cannot be learnt from the data and would only
+// carry the initialisation's noise into predictions for other inputs.
 DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
                                    const DeformerTrainOptions& options, DeformerNetwork& network,
                                    ProgressReporter* progress = nullptr);

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <numeric>
 
 namespace footscan {
 namespace {
@@ -171,17 +172,120 @@ TEST(DeformerTraining, RefusesBadOptionsAndMismatchedInput) {
   }
   DeformerNetwork other(DeformerLayout{}, SmallArchitecture(), 1);
   EXPECT_THROW(TrainDeformer(data, FastOptions(), other), InvalidArgument);
-  DeformerDataset one_group = data;
-  std::fill(one_group.groups.begin(), one_group.groups.end(), 0);
-  try {
-    TrainDeformer(one_group, FastOptions(), net);
-    FAIL();
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("at least 2"), std::string::npos) << e.what();
-  }
   DeformerDataset broken = data;
   broken.groups[3] = 8;
   EXPECT_THROW(TrainDeformer(broken, FastOptions(), net), InvalidArgument);
+}
+
+// Without held-out samples the training loss alone decides and a small set is memorised: that
+// is refused, naming the dataset's groups and counts, unless asked for explicitly.
+TEST(DeformerTraining, RefusesToTrainWithoutValidationUnlessAllowed) {
+  const DeformerDataset data = SmallDataset();
+  DeformerTrainOptions options = FastOptions();
+  options.validation_fraction = 0.0;
+  options.max_epochs = 3;
+  DeformerNetwork net(data.layout, SmallArchitecture(), 1);
+  try {
+    TrainDeformer(data, options, net);
+    FAIL() << "trained without held-out samples";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("480 samples in 8 group(s) ('synthetic-0/rocking'"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("allow_no_validation"), std::string::npos) << what;
+  }
+  options.allow_no_validation = true;
+  const DeformerTrainSummary summary = TrainDeformer(data, options, net);
+  EXPECT_EQ(summary.train_samples, 480);
+  EXPECT_EQ(summary.validation_samples, 0);
+  EXPECT_TRUE(summary.validation_rms_m.empty());
+}
+
+// One sequence: its last frames (a contiguous block) are held out, and the reported validation
+// RMS is the network's on exactly those samples. One sample cannot be split.
+TEST(DeformerTraining, OneGroupHoldsOutItsLastFrames) {
+  DeformerDataset data = SmallDataset();
+  std::fill(data.groups.begin(), data.groups.end(), 0);
+  DeformerTrainOptions options = FastOptions();
+  options.max_epochs = 20;
+  DeformerNetwork net(data.layout, SmallArchitecture(), 1);
+  const DeformerTrainSummary summary = TrainDeformer(data, options, net);
+  EXPECT_EQ(summary.train_samples, 360);
+  EXPECT_EQ(summary.validation_samples, 120);
+  ASSERT_EQ(summary.validation_groups.size(), 1u);
+  EXPECT_EQ(summary.validation_groups[0], "synthetic-0/rocking (last 120 of 480 samples)");
+  std::vector<int> last(120);
+  std::iota(last.begin(), last.end(), 360);
+  EXPECT_NEAR(DeformerRms(net, data, last), summary.best_validation_rms_m,
+              1e-3 * summary.best_validation_rms_m);
+
+  DeformerDataset single = data;
+  single.inputs.conservativeResize(Eigen::NoChange, 1);
+  single.targets.conservativeResize(Eigen::NoChange, 1);
+  single.groups.resize(1);
+  try {
+    TrainDeformer(single, options, net);
+    FAIL() << "a single sample was split";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("1 samples in 1 group(s)"), std::string::npos)
+        << e.what();
+  }
+}
+
+// Inputs constant over the training split (one subject's betas) get zero first-layer weights:
+// another value of them changes no prediction, where the random initial weights would.
+TEST(DeformerTraining, InputsConstantInTrainingDoNotChangePredictions) {
+  DeformerDataset data = SmallDataset();
+  const int beta_row = 4 * data.layout.num_joints;  // the first beta
+  data.inputs.row(beta_row).setConstant(0.3f);
+  data.inputs.row(beta_row + 1).setConstant(-0.2f);
+  DeformerTrainOptions options = FastOptions();
+  options.max_epochs = 10;
+  DeformerNetwork net(data.layout, SmallArchitecture(), 3);
+  const DeformerTrainSummary summary = TrainDeformer(data, options, net);
+  EXPECT_GE(summary.constant_inputs, 2);
+  EXPECT_EQ(net.layers()[0].weight.col(beta_row).cwiseAbs().maxCoeff(), 0.0f);
+  Eigen::MatrixXf inputs = data.inputs.leftCols(8);
+  Eigen::MatrixXf offsets(data.layout.output_size(), 8), other(data.layout.output_size(), 8);
+  DeformerWorkspace workspace;
+  net.Predict(inputs, offsets, workspace);
+  inputs.row(beta_row).setConstant(2.5f);  // a subject 2.5 standard deviations away
+  inputs.row(beta_row + 1).setConstant(-1.5f);
+  net.Predict(inputs, other, workspace);
+  EXPECT_EQ((offsets - other).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_GT(offsets.cwiseAbs().maxCoeff(), 1e-4f);
+}
+
+// Decoupled weight decay shrinks the weights against the same run without it; a small training
+// split gets smaller minibatches (at least min_batches_per_epoch Adam steps per epoch, >= 8).
+TEST(DeformerTraining, WeightDecayShrinksWeightsAndSmallSetsGetSmallBatches) {
+  const DeformerDataset data = SmallDataset();
+  DeformerTrainOptions options = FastOptions();
+  options.max_epochs = 15;
+  options.patience = 100;
+  auto weight_norm = [&](double decay) {
+    options.weight_decay = decay;
+    DeformerNetwork net(data.layout, SmallArchitecture(), 4);
+    TrainDeformer(data, options, net);
+    double sum = 0.0;
+    for (const DeformerLayer& layer : net.layers()) sum += layer.weight.squaredNorm();
+    return std::sqrt(sum);
+  };
+  const double plain = weight_norm(0.0);
+  const double decayed = weight_norm(50.0);  // alpha 3e-3 x 50: 15 % per step
+  EXPECT_LT(decayed, 0.5 * plain) << plain << " " << decayed;
+
+  DeformerDataset small = SmallDataset(0.0, 16);  // 30 samples per group
+  small.inputs.conservativeResize(Eigen::NoChange, 60);
+  small.targets.conservativeResize(Eigen::NoChange, 60);
+  small.groups.resize(60);
+  small.group_names.resize(2);
+  options = FastOptions();
+  options.max_epochs = 2;
+  DeformerNetwork net(small.layout, SmallArchitecture(), 1);
+  const DeformerTrainSummary summary = TrainDeformer(small, options, net);
+  EXPECT_EQ(summary.train_samples, 30);
+  EXPECT_EQ(summary.batch_size, 8);  // ceil(30 / 4) = 8 < batch_size 32
 }
 
 class DeformerDatasetFileTest : public ::testing::Test {

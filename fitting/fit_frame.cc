@@ -1,5 +1,6 @@
 #include "fitting/fit_frame.h"
 
+#include <algorithm>
 #include <span>
 #include <string>
 
@@ -31,6 +32,9 @@ void FitOptions::Check() const {
   check.Greater("convergence_m", convergence_m, 0.0);
   check.GreaterEqual("deformer_iterations", deformer_iterations, 1);
   check.GreaterEqual("deformer_outer_iterations", deformer_outer_iterations, 1);
+  check.Greater("deformer_max_offset_m", deformer_max_offset_m, 0.0);
+  check.GreaterEqual("deformer_accept_tolerance_m", deformer_accept_tolerance_m, 0.0);
+  check.Greater("deformer_residual_cap_m", deformer_residual_cap_m, 0.0);
   contact.Check();
 }
 
@@ -89,8 +93,9 @@ FootFitter::FootFitter(std::shared_ptr<const SuprModel> model, const FitOptions&
 }
 
 VertexMatrix PredictRestOffsets(const DeformerStage& deformer, const FootFitParams& params,
-                                const std::vector<uint8_t>& contact) {
+                                const std::vector<uint8_t>& contact, double max_offset_m) {
   if (!deformer.network) throw InvalidArgument("PredictRestOffsets: no deformation network");
+  if (!(max_offset_m > 0.0)) throw InvalidArgument("PredictRestOffsets: max_offset_m must be > 0");
   Eigen::VectorXd pose = params.ModelParams().pose;
   if (deformer.mirrored) {  // into the right foot's pose: (theta_x, -theta_y, -theta_z)
     for (Eigen::Index j = 0; 3 * j < pose.size(); ++j) pose.segment<2>(3 * j + 1) *= -1.0;
@@ -100,7 +105,22 @@ VertexMatrix PredictRestOffsets(const DeformerStage& deformer, const FootFitPara
       std::span<const double>(params.betas.data(), static_cast<size_t>(params.betas.size())),
       std::span<const uint8_t>(contact));
   if (deformer.mirrored) offsets.col(0) *= -1.0;
+  for (Eigen::Index v = 0; v < offsets.rows(); ++v) {
+    const double length = offsets.row(v).norm();
+    if (length > max_offset_m) offsets.row(v) *= max_offset_m / length;
+  }
   return offsets;
+}
+
+double ScanDataResidual(const PreparedScan& scan, const VertexMatrix& surface_vertices,
+                        const FaceMatrix& faces, double cap_m) {
+  if (scan.sample.empty()) throw InvalidArgument("ScanDataResidual: the scan has no data points");
+  const MeshClosestPoint closest(surface_vertices, faces, 4);
+  double sum = 0.0;
+  for (int i : scan.sample) {
+    sum += std::min(cap_m, closest.Query(scan.vertices.row(i).transpose()).distance);
+  }
+  return sum / static_cast<double>(scan.sample.size());
 }
 
 FrameFit FootFitter::Fit(const PreparedScan& scan, const FootFitParams& start,
@@ -122,7 +142,8 @@ FrameFit FootFitter::FitDeformer(const PreparedScan& scan, const FrameFit& linea
   std::vector<uint8_t> contact = linear.contact;
   double seconds = linear.seconds;
   for (int k = 0; k < options_.deformer_iterations; ++k) {
-    const VertexMatrix offsets = PredictRestOffsets(deformer_, current.params, contact);
+    const VertexMatrix offsets = PredictRestOffsets(deformer_, current.params, contact,
+                                                    options_.deformer_max_offset_m);
     std::vector<FrameFit> fits = FitFrames({&scan}, {current.params}, previous, false, &offsets,
                                            options_.deformer_outer_iterations);
     seconds += fits[0].seconds;
@@ -132,6 +153,23 @@ FrameFit FootFitter::FitDeformer(const PreparedScan& scan, const FrameFit& linea
                               scan.contact.labels, options_.contact);
   }
   current.contact = contact;
+  // Keep the refit only when the scan agrees (robust residual, same scan points).
+  const double cap = options_.deformer_residual_cap_m;
+  const double linear_residual =
+      ScanDataResidual(scan, linear.surface_vertices, surface_.fine_faces, cap);
+  const double deformer_residual =
+      ScanDataResidual(scan, current.surface_vertices, surface_.fine_faces, cap);
+  const bool accepted = deformer_residual <= linear_residual + options_.deformer_accept_tolerance_m;
+  if (!accepted) {
+    FOOTSCAN_LOG_DEBUG("fitting",
+                       "deformer refit rejected: robust scan residual {:.3f} mm, linear {:.3f} mm",
+                       deformer_residual * 1e3, linear_residual * 1e3);
+    current = linear;
+    current.rest_offsets.resize(0, 3);
+  }
+  current.deformer_accepted = accepted;
+  current.linear_data_residual_m = linear_residual;
+  current.deformer_data_residual_m = deformer_residual;
   current.seconds = seconds;
   current.linear = std::make_shared<const FrameFit>(linear);
   return current;

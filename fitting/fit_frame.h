@@ -22,6 +22,10 @@
 // vector; they are added to v_posed before skinning and the pose is refitted with the shape
 // fixed. The offsets are constants within a Ceres solve and recomputed (pose and contact of
 // the current fit) before each of the `deformer_iterations` refits.
+// The refit is kept only when it explains the scan at least as well as the linear fit
+// (ScanDataResidual, within deformer_accept_tolerance_m); otherwise the linear fit stands, so
+// the network cannot make a fit worse in the data's eyes. Predicted offsets are bounded
+// (deformer_max_offset_m per vertex).
 #pragma once
 
 #include <memory>
@@ -63,6 +67,11 @@ struct FitOptions {
   ContactLabelOptions contact;       // scan contact labels and their transfer to the model
   int deformer_iterations = 2;       // deformer stage: refits with recomputed offsets, >= 1
   int deformer_outer_iterations = 4;  // correspondence updates per refit, >= 1
+  double deformer_max_offset_m = 0.015;  // bound on a predicted rest offset's length, metres,
+                                         // > 0 (the simulator's largest deformation is ~10 mm)
+  double deformer_accept_tolerance_m = 0.0;  // the refit is kept when its robust scan residual
+                                             // is at most the linear fit's plus this, metres, >= 0
+  double deformer_residual_cap_m = 0.005;    // distances capped at this in that residual, > 0
 
   void Check() const;  // throws InvalidArgument naming the field
 };
@@ -92,8 +101,14 @@ struct FrameFit {
   double seconds = 0;
   // Deformer stage only: the network's rest-pose offsets of the final refit (V x 3, metres,
   // the fitter's model frame; empty for a linear fit) and the linear-only fit it started from.
+  // When the refit explains the scan worse than the linear fit (robust residual below), the
+  // linear fit is kept: this fit is then a copy of `linear`, rest_offsets is empty and
+  // deformer_accepted false.
   VertexMatrix rest_offsets;
   std::shared_ptr<const FrameFit> linear;
+  bool deformer_accepted = false;        // the network's refit was kept
+  double linear_data_residual_m = 0.0;   // robust scan residual (ScanDataResidual) of `linear`
+  double deformer_data_residual_m = 0.0;  // the same of the network's refit (kept or not)
 };
 
 // The deformation network of the deformer stage. The network belongs to the right-foot model;
@@ -105,9 +120,11 @@ struct DeformerStage {
 };
 
 // The network's rest-pose offsets (V x 3, metres, the model frame of `params`) for a fit's
-// parameters and contact vector.
+// parameters and contact vector; a vertex's offset longer than `max_offset_m` is shortened to
+// it (an input unlike the training data cannot move the surface arbitrarily far).
 VertexMatrix PredictRestOffsets(const DeformerStage& deformer, const FootFitParams& params,
-                                const std::vector<uint8_t>& contact);
+                                const std::vector<uint8_t>& contact,
+                                double max_offset_m = 0.015);
 
 // A scan prepared once per frame: normals, KD-tree, contact labels, the data subsample.
 struct PreparedScan {
@@ -122,6 +139,12 @@ struct PreparedScan {
 // Throws InvalidArgument for an empty scan or one without faces (normals are needed).
 PreparedScan PrepareScan(const VertexMatrix& vertices, const FaceMatrix& faces,
                          const FitOptions& options);
+
+// How well a model surface (S x 3 world, `faces`) explains a scan: the mean distance of the
+// scan's data subsample to the surface, each distance capped at `cap_m` (holes, stray points
+// and the open top count at most the cap), metres. The deformer stage's acceptance test.
+double ScanDataResidual(const PreparedScan& scan, const VertexMatrix& surface_vertices,
+                        const FaceMatrix& faces, double cap_m);
 
 // A model ready for fitting: the forward-pass evaluator and the surface map.
 class FootFitter {

@@ -184,6 +184,7 @@ std::shared_ptr<const DeformerNetwork> ConstantNetwork(const SuprModel& model,
 TEST(FitFrame, DeformerStageRefitsWithTheNetworkOffsets) {
   const Case c = MakeCase(FootSide::kRight, 3, MotionType::kRocking, 0.4);
   FitOptions options = AllShapes();
+  options.deformer_accept_tolerance_m = 1.0;  // the plumbing: every refit kept
   const VertexMatrix zero = VertexMatrix::Zero(c.model->num_vertices(), 3);
   const FootFitter linear_fitter(c.model, options);
   const FootFitter zero_fitter(c.model, options, {ConstantNetwork(*c.model, zero), false});

@@ -107,8 +107,11 @@ nlohmann::json FrameFitRecord::ToJson() const {
                       {"contact", linear->contact},
                       {"residuals", linear->residuals.ToJson()},
                       {"surface_mesh", fmt::format("{:06d}-linear-surface.ply", frameset)}};
+    // The deformer stage keeps the linear fit, without offsets, when the network's refit
+    // explains the scan worse (fit_frame.h): such a frame has no offset.
     json["deformer"] = {{"mean_rest_offset_m", mean_rest_offset_m},
-                        {"max_rest_offset_m", max_rest_offset_m}};
+                        {"max_rest_offset_m", max_rest_offset_m},
+                        {"accepted", max_rest_offset_m > 0.0}};
   }
   return json;
 }

@@ -235,7 +235,9 @@ DeformerEvaluation EvaluateDeformer(std::shared_ptr<const DeformerNetwork> netwo
                                      frame.fine_contact);
       r.deformer_iou = ContactIoU(fit.contact, frame.coarse_contact);
       r.linear_iou = ContactIoU(fit.linear->contact, frame.coarse_contact);
-      r.max_offset_m = fit.rest_offsets.rowwise().norm().maxCoeff();
+      r.max_offset_m =
+          fit.rest_offsets.rows() > 0 ? fit.rest_offsets.rowwise().norm().maxCoeff() : 0.0;
+      r.accepted = fit.deformer_accepted;
       if (heat) {
         HeatmapPanel panel;
         panel.rigid = tracking.surface().Apply(FootWorldVertices(tracking.evaluator(), fit.params));
@@ -272,6 +274,8 @@ DeformerEvaluation EvaluateDeformer(std::shared_ptr<const DeformerNetwork> netwo
         }
       }
       contact_frames += r.truth_contact ? 1 : 0;
+      eval.num_rejected += r.accepted ? 0 : 1;
+      eval.num_rejected_contact += !r.accepted && r.truth_contact ? 1 : 0;
       if (!r.truth_contact) {
         ++eval.num_no_contact_frames;
         eval.no_contact_max_increase_m =
@@ -309,13 +313,16 @@ nlohmann::json DeformerEvaluation::ToJson() const {
                            {"deformer_contact_mean_error_mm", r.deformer.contact_mean_m * 1e3},
                            {"linear_contact_iou", r.linear_iou},
                            {"deformer_contact_iou", r.deformer_iou},
-                           {"max_offset_mm", r.max_offset_m * 1e3}});
+                           {"max_offset_mm", r.max_offset_m * 1e3},
+                           {"accepted", r.accepted}});
   }
   return {{"linear", linear.ToJson()},
           {"deformer", deformer.ToJson()},
           {"contact_error_reduction", contact_error_reduction},
           {"no_contact_frames", num_no_contact_frames},
           {"no_contact_max_increase_mm", no_contact_max_increase_m * 1e3},
+          {"rejected_frames", num_rejected},
+          {"rejected_contact_frames", num_rejected_contact},
           {"seconds", seconds},
           {"frames", frames_json}};
 }
@@ -328,12 +335,13 @@ std::string DeformerEvaluation::Table() const {
       "vertex error, p95           {:8.3f}  {:8.3f} mm\n"
       "contact region, mean        {:8.3f}  {:8.3f} mm  ({:.0f} % less)\n"
       "contact IoU, mean           {:8.3f}  {:8.3f}\n"
-      "frames without contact: largest increase with the network {:+.3f} mm\n",
+      "frames without contact: largest increase with the network {:+.3f} mm\n"
+      "network refits rejected (linear fit kept): {} frames, {} with contact\n",
       frames.size(), num_no_contact_frames, seconds, linear.mean_error_m * 1e3,
       deformer.mean_error_m * 1e3, linear.p95_error_m * 1e3, deformer.p95_error_m * 1e3,
       linear.contact_mean_error_m * 1e3, deformer.contact_mean_error_m * 1e3,
       100 * contact_error_reduction, linear.mean_contact_iou, deformer.mean_contact_iou,
-      no_contact_max_increase_m * 1e3);
+      no_contact_max_increase_m * 1e3, num_rejected, num_rejected_contact);
 }
 
 nlohmann::json DeformerExperimentResult::ToJson() const {

@@ -72,7 +72,8 @@ struct DeformerFrameResult {
   bool truth_contact = false;  // the true foot touches the glass
   SurfaceError linear, deformer;
   double linear_iou = 0, deformer_iou = 0;
-  double max_offset_m = 0;     // largest |rest offset| predicted
+  double max_offset_m = 0;     // largest |rest offset| applied (0 when the refit was rejected)
+  bool accepted = false;       // the deformer stage kept the network's refit (fit_frame.h)
 };
 
 struct DeformerEvaluation {
@@ -81,6 +82,8 @@ struct DeformerEvaluation {
   double contact_error_reduction = 0;    // 1 - deformer / linear contact-region mean error
   int num_no_contact_frames = 0;
   double no_contact_max_increase_m = 0;  // max (deformer - linear) mean error, frames w/o contact
+  int num_rejected = 0;                  // frames whose network refit was rejected (linear kept)
+  int num_rejected_contact = 0;          // of them, frames with true contact
   std::vector<HeatmapPanel> panels;      // of options.heatmap_sequence
   double seconds = 0;
   nlohmann::json ToJson() const;

@@ -2,7 +2,8 @@
 // time to build the data set (simulate, fit linearly, register) and to train on it, with the
 // threads given (default 2), then the test accuracy. Run:
 //   build/<dir>/bench/deformer_training_benchmark [--threads=2] [--network=deformer.npz]
-//       [--heatmap=docs/images/deformer-heatmap-rocking.png] [--json=experiment.json]
+//       [--heatmap=docs/images/deformer-heatmap-rocking.png] [--json=experiment.json] [--small]
+// --small runs DeformerExperimentOptions::Small() (the sim/deformer_experiment_test set).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -19,9 +20,11 @@ namespace footscan {
 namespace {
 
 std::string g_network, g_heatmap, g_json;
+bool g_small = false;
 
 void BM_DeformerDefaultExperiment(benchmark::State& state) {
-  const DeformerExperimentOptions options = DeformerExperimentOptions::Default();
+  const DeformerExperimentOptions options =
+      g_small ? DeformerExperimentOptions::Small() : DeformerExperimentOptions::Default();
   for (auto _ : state) {
     const DeformerExperimentResult result = RunDeformerExperiment(options, true);
     state.counters["samples"] = result.dataset.num_samples;
@@ -67,6 +70,8 @@ int main(int argc, char** argv) {
       footscan::g_network = value("--network=");
     } else if (arg.rfind("--heatmap=", 0) == 0) {
       footscan::g_heatmap = value("--heatmap=");
+    } else if (arg == "--small") {
+      footscan::g_small = true;
     } else if (arg.rfind("--json=", 0) == 0) {
       footscan::g_json = value("--json=");
     } else {

@@ -1,7 +1,8 @@
 // `footscan train-deformer FIT_RUNS... -o deformer.npz`: trains the contact-conditioned
 // deformation network (fitting/deformer_training.h) on the registrations of fitted sequences
 // (fitting/deformer_targets.h): every fitted frame of every run is a sample, each run a group
-// of the held-out validation split. Prints the samples, epochs, train/validation RMS (mm) and
+// of the held-out validation split (one run: its last frames; --no-validation to train
+// without, which can memorise). Prints the samples, epochs, train/validation RMS (mm) and
 // the time, or JSON with --json. docs/deformer.md.
 #include <CLI/CLI.hpp>
 
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -31,6 +33,9 @@ struct TrainArgs {
   int epochs = 300;
   int patience = 30;
   uint64_t seed = 1;
+  double validation_fraction = 0.2;
+  double weight_decay = DeformerTrainOptions{}.weight_decay;
+  bool no_validation = false;
 };
 
 void RunTrain(const TrainArgs& args, const GlobalOptions& global) {
@@ -44,7 +49,10 @@ void RunTrain(const TrainArgs& args, const GlobalOptions& global) {
   options.max_epochs = args.epochs;
   options.patience = args.patience;
   options.seed = args.seed;
-  if (dataset.group_names.size() < 2) options.validation_fraction = 0.0;  // one run: no split
+  options.weight_decay = args.weight_decay;
+  // Held-out frames are required: whole runs, or the last frames of a single run.
+  options.validation_fraction = args.no_validation ? 0.0 : args.validation_fraction;
+  options.allow_no_validation = args.no_validation;
   DeformerNetwork network(dataset.layout, DeformerArchitecture{}, args.seed);
   ProgressReporter progress("train", static_cast<size_t>(options.max_epochs),
                             global.quiet ? ProgressReporter::Mode::kNever
@@ -63,12 +71,15 @@ void RunTrain(const TrainArgs& args, const GlobalOptions& global) {
   std::cout << fmt::format(
       "samples: {} from {} runs ({} frames skipped); registration scan RMS {:.2f} -> {:.2f} mm, "
       "mean offset {:.2f} mm\n"
-      "epochs: {} (best {}), train RMS {:.3f} mm, validation RMS {:.3f} mm ({} samples)\n"
+      "epochs: {} (best {}), train RMS {:.3f} mm, validation RMS {:.3f} mm ({} samples: {})\n"
       "time: targets {:.1f} s, training {:.1f} s\noutput: {}\n",
       data_summary.num_samples, data_summary.num_runs, data_summary.num_skipped,
       data_summary.mean_scan_rms_before_m * 1e3, data_summary.mean_scan_rms_after_m * 1e3,
       data_summary.mean_offset_m * 1e3, summary.epochs_run, summary.best_epoch + 1, train_rms * 1e3,
-      summary.best_validation_rms_m * 1e3, summary.validation_samples, data_summary.seconds,
+      summary.best_validation_rms_m * 1e3, summary.validation_samples,
+      summary.validation_groups.empty() ? std::string("none")
+                                        : fmt::format("{}", fmt::join(summary.validation_groups, ", ")),
+      data_summary.seconds,
       summary.seconds, args.output);
 }
 
@@ -83,6 +94,14 @@ void SetupTrain(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--patience", args->patience, "Early-stopping patience (epochs)")
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--seed", args->seed, "Initialisation, shuffling and split seed");
+  cmd->add_option("--validation-fraction", args->validation_fraction,
+                  "Share of samples held out for early stopping: whole runs, or the last frames "
+                  "of a single run")
+      ->check(CLI::Range(0.01, 0.9));
+  cmd->add_flag("--no-validation", args->no_validation,
+                "Train without held-out samples (the training loss decides; can memorise)");
+  cmd->add_option("--weight-decay", args->weight_decay, "Decoupled weight decay (AdamW)")
+      ->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--dataset", args->dataset, "Also write the training set (.npz)");
   cmd->callback([args, &global] { RunTrain(*args, global); });
 }

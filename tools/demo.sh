@@ -5,20 +5,28 @@
 #   2. record foot sessions of two subjects (a right foot rocking, a left foot curling its
 #      toes; other seeds), reconstruct every frameset with the CALIBRATED rig, evaluate;
 #   3. label contact and fit SUPR-Foot to every frame, evaluate;
-#   4. train the deformation network on the first subject's fits and fit the second subject
+#   4. record short training sessions of the first subject (rocking and toe curl, spread over
+#      the motion's cycle), reconstruct and fit them; train the deformation network on all the
+#      first subject's fits (held-out sessions for early stopping) and fit the second subject
 #      with it, evaluate with and without it (when `footscan train-deformer` is built);
 #   5. write out/demo/summary.json and print a table of the figures against the targets
 #      (tools/demo/targets.json). Exits non-zero when a step fails or a figure misses its gate.
 #
 #   tools/demo.sh [BUILD_DIR] [OUT_DIR]
 # Sizes (environment): DEMO_CALIB_POSES (moving board poses, default 48), DEMO_FRAMES
-# (framesets per subject, default 5), DEMO_SAMPLES (samples per pixel axis, default 2).
+# (framesets per subject, default 5), DEMO_SAMPLES (samples per pixel axis, default 2),
+# DEMO_TRAIN_SESSIONS (training sessions per motion of the first subject, default 2),
+# DEMO_TRAIN_FRAMES (framesets per training session, default 6) and DEMO_TRAIN_PERIOD (the
+# training motions' cycle, seconds, default 0.4).
 set -euo pipefail
 build_dir="${1:-build/release}"
 out="${2:-out/demo}"
 calib_poses="${DEMO_CALIB_POSES:-48}"
 frames="${DEMO_FRAMES:-5}"
 samples="${DEMO_SAMPLES:-2}"
+train_sessions="${DEMO_TRAIN_SESSIONS:-2}"
+train_frames="${DEMO_TRAIN_FRAMES:-6}"
+train_period="${DEMO_TRAIN_PERIOD:-0.4}"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 footscan="$build_dir/bin/footscan"
 [[ -x "$footscan" ]] || { echo "demo: $footscan not built (run make build)" >&2; exit 1; }
@@ -82,25 +90,36 @@ step "eval calib (against the true rig)" to_file "$out/eval-calib.json" \
 rig="$out/calib/rig.json"
 
 # --- 2./3. Two subjects: record, reconstruct with the calibrated rig, fit ----------------------
-subject() {  # subject NAME SIDE MOTION SEED START_S
-  local name="$1" side="$2" motion="$3" seed="$4" start="$5"
-  local dir="$out/subjects/$name"
-  mkdir -p "$dir"
-  cat > "$dir/scene.json" <<JSON
+foot_scene() {  # foot_scene FILE NAME SIDE MOTION SUBJECT_SEED MOTION_SEED RENDER_SEED START_S FRAMES [PERIOD_S]
+  local period=""
+  if [[ $# -ge 10 ]]; then period=", \"period_s\": ${10}"; fi
+  cat > "$1" <<JSON
 {
   "format": "footscan-sim-scene",
   "version": 1,
   "kind": "foot",
-  "name": "demo-$name",
-  "render": {"samples_per_axis": $samples, "noise": true, "seed": $seed},
-  "subject": {"side": "$side", "seed": $seed, "num_betas": 8},
-  "motion": {"type": "$motion", "seed": $seed, "start_s": $start, "frames": $frames}
+  "name": "demo-$2",
+  "render": {"samples_per_axis": $samples, "noise": true, "seed": $7},
+  "subject": {"side": "$3", "seed": $5, "num_betas": 8},
+  "motion": {"type": "$4", "seed": $6, "start_s": $8, "frames": $9$period}
 }
 JSON
-  step "$name: sim record ($frames framesets)" "$footscan" --quiet sim record "$dir/scene.json" \
+}
+
+record_and_reconstruct() {  # record_and_reconstruct NAME DIR FRAMES
+  local name="$1" dir="$2" n="$3"
+  step "$name: sim record ($n framesets)" "$footscan" --quiet sim record "$dir/scene.json" \
       -o "$dir/session"
   step "$name: reconstruct (calibrated rig)" "$footscan" --quiet reconstruct "$dir/session" \
       --calib "$rig" -o "$dir/recon"
+}
+
+subject() {  # subject NAME SIDE MOTION SEED START_S
+  local name="$1" side="$2" motion="$3" seed="$4" start="$5"
+  local dir="$out/subjects/$name"
+  mkdir -p "$dir"
+  foot_scene "$dir/scene.json" "$name" "$side" "$motion" "$seed" "$seed" "$seed" "$start" "$frames"
+  record_and_reconstruct "$name" "$dir" "$frames"
   step "$name: eval recon" to_file "$dir/eval-recon.json" \
       "$footscan" --json eval recon "$dir/recon" --truth "$dir/session/truth"
   step "$name: fit SUPR-Foot, label contact" "$footscan" --quiet fit "$dir/session" \
@@ -112,11 +131,40 @@ subject right-rocking right rocking 2 0.25
 subject left-toe-curl left toe_curl 5 0.10
 
 # --- 4. The deformation network: trained on one subject, applied to the other ----------------
+# The training subject is right-rocking's (subject seed 2): besides its evaluated session, short
+# sessions of it rocking (motion seed 2) and curling its toes (motion seed 7) at a faster cycle
+# (DEMO_TRAIN_PERIOD, 0.4 s; the simulated deformation is quasi-static, so the period only sets
+# which phases the framesets sample), their starts spread over the cycle: 2 sessions of 6
+# framesets cover the rocking from heel (centre of mass 0.1) to forefoot (0.9) and both toe
+# extremes. Each session is a group of the held-out split (train-deformer holds out whole
+# sessions for early stopping).
+training_session() {  # training_session MOTION MOTION_SEED INDEX
+  local motion="$1" mseed="$2" k="$3"
+  local name="train-$motion-$k" dir="$out/training/$motion-$k"
+  local start
+  start="$(awk -v k="$k" -v n="$train_sessions" -v p="$train_period" \
+      'BEGIN { printf "%.4f", p * k / n }')"
+  mkdir -p "$dir"
+  foot_scene "$dir/scene.json" "$name" right "$motion" 2 "$mseed" "$((20 + k))" "$start" \
+      "$train_frames" "$train_period"
+  record_and_reconstruct "$name" "$dir" "$train_frames"
+  step "$name: fit SUPR-Foot" "$footscan" --quiet fit "$dir/session" --recon "$dir/recon" \
+      -o "$dir/fit"
+}
+
 if has_command train-deformer; then
   train="$out/subjects/right-rocking"
   test="$out/subjects/left-toe-curl"
-  step "train-deformer (on right-rocking)" "$footscan" --quiet train-deformer "$train/fit" \
-      -o "$out/deformer.npz"
+  training_runs=("$train/fit")
+  for k in $(seq 0 $((train_sessions - 1))); do
+    training_session rocking 2 "$k"
+    training_runs+=("$out/training/rocking-$k/fit")
+    training_session toe_curl 7 "$k"
+    training_runs+=("$out/training/toe_curl-$k/fit")
+  done
+  step "train-deformer (on the right-rocking subject, ${#training_runs[@]} sessions)" \
+      to_file "$out/train-deformer.json" \
+      "$footscan" --json --quiet train-deformer "${training_runs[@]}" -o "$out/deformer.npz"
   step "left-toe-curl: fit with the network" "$footscan" --quiet fit "$test/session" \
       --recon "$test/recon" -o "$test/fit-deformer" --deformer "$out/deformer.npz"
   step "left-toe-curl: eval fit with the network" to_file "$test/eval-fit-deformer.json" \

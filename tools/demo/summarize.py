@@ -43,6 +43,37 @@ def figures_of(out, stage, subject):
     raise ValueError(stage)
 
 
+def deformer_summary(out, subjects):
+    """Training figures (train-deformer.json) and, per subject fitted with the network, on how
+    many frames its refit was kept (frame records: deformer.accepted)."""
+    info = {}
+    training = load(os.path.join(out, "train-deformer.json"))
+    if "training" in training:
+        t, d = training["training"], training.get("dataset", {})
+        info["training"] = {
+            "samples": d.get("num_samples", t["train_samples"] + t["validation_samples"]),
+            "runs": d.get("num_runs", 0), "validation_samples": t["validation_samples"],
+            "validation_groups": len(t["validation_groups"]), "epochs": t["epochs_run"],
+            "validation_rms_mm": 1e3 * t["best_validation_rms_m"]}
+    kept = {}
+    for subject in subjects:
+        frames = os.path.join(out, "subjects", subject, "fit-deformer", "frames")
+        if not os.path.isdir(frames):
+            continue
+        counts = {"frames": 0, "kept": 0}
+        for name in sorted(os.listdir(frames)):
+            if not name.endswith(".json"):
+                continue
+            record = load(os.path.join(frames, name))
+            if record.get("status") != "ok" or "deformer" not in record:
+                continue
+            counts["frames"] += 1
+            counts["kept"] += 1 if record["deformer"].get("accepted", True) else 0
+        kept[subject] = counts
+    info["refits_kept"] = kept
+    return info
+
+
 def passes(value, op, bound):
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return False
@@ -85,9 +116,11 @@ def main():
             for line in f:
                 name, seconds = line.rstrip("\n").split("\t")
                 timings.append({"step": name, "seconds": float(seconds)})
+    deformer_info = deformer_summary(out, subjects)
     stages_run = sorted({r["stage"] for r in rows})
     summary = {"format": "footscan-demo-summary", "version": 1, "passed": not failed,
                "stages_run": stages_run, "figures": rows, "timings": timings,
+               "deformer": deformer_info,
                "total_seconds": sum(t["seconds"] for t in timings)}
     with open(os.path.join(out, "summary.json") + ".tmp", "w") as f:
         json.dump(summary, f, indent=2)
@@ -106,6 +139,14 @@ def main():
             status = f"target not yet met (gate {sign[r['op']]} {r['gate']:g}: held)"
         print(f"  {r['stage']:<9}{(r['subject'] or '-'):<16}{r['label']:<34}{value:>10}  "
               f"{target:<14}{status}")
+    if deformer_info.get("training"):
+        t = deformer_info["training"]
+        print(f"  deformer training: {t['samples']} samples from {t['runs']} sessions, "
+              f"{t['validation_samples']} held out ({t['validation_groups']} sessions); "
+              f"validation RMS {t['validation_rms_mm']:.3f} mm, {t['epochs']} epochs")
+    for name, kept in sorted(deformer_info.get("refits_kept", {}).items()):
+        print(f"  {name}: the network's refit kept on {kept['kept']} of {kept['frames']} frames "
+              "(the others keep the linear fit: it explained the scan better)")
     if "deformer" not in stages_run:
         print("  deformer: not run (footscan train-deformer is not built in this tree)")
     print(f"  total {summary['total_seconds']:.0f} s over {len(timings)} steps")
