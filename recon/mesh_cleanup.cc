@@ -2,13 +2,15 @@
 
 #include <OpenMesh/Core/System/omstream.hh>
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
-#include <OpenMesh/Tools/Decimater/McDecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
 #include <vector>
 
 #include "core/options.h"
@@ -104,8 +106,77 @@ size_t FillSmallHoles(TriMesh& mesh, size_t max_edges) {
   return filled;
 }
 
-template <typename Decimater>
-void RunDecimater(TriMesh& mesh, const MeshCleanupOptions& options, Decimater& decimater) {
+// Multiple-choice decimation (Wu & Kobbelt, Eurographics 2002): each step collapses the best of
+// a few randomly drawn halfedges instead of the top of a global heap; several times faster at
+// equal quality. The loop is OpenMesh's McDecimaterT::decimate_to_faces, but OpenMesh draws its
+// samples with the C library's rand(), whose state is process-wide: a frame's mesh then depended
+// on every decimation run before it in the process and on frames decimated concurrently (the
+// recon determinism bug, issues 8/11). Here the generator is the decimater's own, seeded per
+// call, so the result depends on the input mesh alone.
+class SeededMcDecimater : public OpenMesh::Decimater::BaseDecimaterT<TriMesh> {
+ public:
+  SeededMcDecimater(TriMesh& mesh, uint64_t seed, int samples)
+      : BaseDecimaterT<TriMesh>(mesh), mesh_(mesh), rng_(seed), samples_(samples) {
+    mesh_.request_halfedge_status();
+  }
+  ~SeededMcDecimater() override { mesh_.release_halfedge_status(); }
+
+  // Collapses until at most `target_faces` faces are left or 21 steps in a row found no legal
+  // collapse (OpenMesh's stall rule); returns the number of collapses.
+  size_t DecimateToFaces(size_t target_faces) {
+    if (!is_initialized()) return 0;
+    const uint64_t num_halfedges = mesh_.n_halfedges();  // constant: collapses only mark deleted
+    const bool update_normals = mesh_.has_face_normals();
+    size_t faces = mesh_.n_faces(), collapses = 0;
+    int stalled = 0;
+    while (faces > target_faces && stalled <= 20 && num_halfedges > 0) {
+      const HalfedgeHandle best = BestOfSamples(num_halfedges);
+      if (!best.is_valid()) {
+        ++stalled;
+        continue;
+      }
+      stalled = 0;
+      CollapseInfo ci(mesh_, best);
+      faces -= (mesh_.is_boundary(ci.v0v1) || mesh_.is_boundary(ci.v1v0)) ? 1 : 2;
+      preprocess_collapse(ci);
+      mesh_.collapse(best);
+      ++collapses;
+      if (update_normals) {
+        for (const auto f : mesh_.vf_range(ci.v1)) mesh_.set_normal(f, mesh_.calc_face_normal(f));
+      }
+      postprocess_collapse(ci);
+    }
+    return collapses;
+  }
+
+ private:
+  // The legal collapse of least cost among `samples_` uniformly drawn halfedges, or invalid.
+  HalfedgeHandle BestOfSamples(uint64_t num_halfedges) {
+    HalfedgeHandle best;
+    float best_cost = std::numeric_limits<float>::max();
+    for (int i = 0; i < samples_; ++i) {
+      // Uniform index in [0, n) from the high 32 bits (n < 2^32), the same on every platform.
+      const auto h = HalfedgeHandle(static_cast<int>(((rng_() >> 32) * num_halfedges) >> 32));
+      if (mesh_.status(h).deleted()) continue;
+      const CollapseInfo ci(mesh_, h);
+      if (!is_collapse_legal(ci)) continue;
+      const float cost = collapse_priority(ci);
+      if (cost == static_cast<float>(Module::ILLEGAL_COLLAPSE) || !(cost < best_cost)) continue;
+      best_cost = cost;
+      best = h;
+    }
+    return best;
+  }
+
+  TriMesh& mesh_;
+  std::mt19937_64 rng_;  // its output sequence is fixed by the C++ standard
+  int samples_;
+};
+
+constexpr uint64_t kDecimationSeed = 0x5eedf007ULL;
+
+void AddDecimationModules(OpenMesh::Decimater::BaseDecimaterT<TriMesh>& decimater,
+                          const MeshCleanupOptions& options) {
   OpenMesh::Decimater::ModQuadricT<TriMesh>::Handle quadric;
   OpenMesh::Decimater::ModNormalFlippingT<TriMesh>::Handle flipping;
   decimater.add(quadric);
@@ -115,28 +186,25 @@ void RunDecimater(TriMesh& mesh, const MeshCleanupOptions& options, Decimater& d
     decimater.module(flipping).set_max_normal_deviation(options.max_normal_flip_deg);
   }
   decimater.initialize();
-  decimater.decimate_to_faces(0, options.target_faces);
-  mesh.garbage_collection();
 }
 
-// Multiple-choice decimation (Wu & Kobbelt, Eurographics 2002): the best of 4 random collapses
-// each step instead of a global heap, several times faster at equal quality. When it stalls (it
-// gives up after 20 steps without a legal collapse) the heap decimater finishes the job.
+// The multiple-choice decimater (best of 4 samples) first; when it stalls, the heap decimater
+// finishes the job. Both are deterministic for a given input mesh.
 void Decimate(TriMesh& mesh, const MeshCleanupOptions& options) {
   if (options.target_faces == 0 || mesh.n_faces() <= options.target_faces) return;
   mesh.update_face_normals();
-  const bool log_enabled = omlog().is_enabled();
-  omlog().disable();  // "no collapses performed ..." when it stalls
   {
-    OpenMesh::Decimater::McDecimaterT<TriMesh> decimater(mesh);
-    decimater.set_samples(4);
-    RunDecimater(mesh, options, decimater);
+    SeededMcDecimater decimater(mesh, kDecimationSeed, 4);
+    AddDecimationModules(decimater, options);
+    decimater.DecimateToFaces(options.target_faces);
+    mesh.garbage_collection();
   }
   if (mesh.n_faces() > options.target_faces) {
     OpenMesh::Decimater::DecimaterT<TriMesh> decimater(mesh);
-    RunDecimater(mesh, options, decimater);
+    AddDecimationModules(decimater, options);
+    decimater.decimate_to_faces(0, options.target_faces);
+    mesh.garbage_collection();
   }
-  if (log_enabled) omlog().enable();
 }
 
 }  // namespace
