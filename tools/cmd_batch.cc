@@ -1,4 +1,5 @@
 // `footscan batch PLAN [--executor local|slurm]`: reconstruct, label and fit many sessions
+// (and optionally train the deformation network on their fits and refit sessions with it)
 // from a plan file (docs/batch.md), on this machine (threads, resumable) or on a Slurm
 // cluster (job arrays with dependencies, failed tasks resubmitted). Prints the summary (JSON
 // with --json) and exits 1 when a task or a frame failed.
@@ -93,8 +94,11 @@ void ListTasks(const BatchArgs& args, const GlobalOptions& global) {
                     {"frames", {task.frames.first, task.frames.end}}, {"state", state},
                     {"depends_on", depends}});
     if (!global.json) {
-      std::cout << fmt::format("{:<32} {:<8} frames {}:{}  {}\n", task.id, state,
-                               task.frames.first, task.frames.end,
+      const std::string frames =
+          task.kind == TaskKind::kTrain
+              ? std::string("(all fits)")
+              : fmt::format("frames {}:{}", task.frames.first, task.frames.end);
+      std::cout << fmt::format("{:<32} {:<8} {:<14} {}\n", task.id, state, frames,
                                depends.empty() ? "" : "after " + depends);
     }
   }
@@ -104,7 +108,8 @@ void ListTasks(const BatchArgs& args, const GlobalOptions& global) {
 void SetupBatch(CLI::App& app, const GlobalOptions& global) {
   auto args = std::make_shared<BatchArgs>();
   CLI::App* batch = app.add_subcommand(
-      "batch", "Reconstruct, label and fit many sessions from a plan file (docs/batch.md)");
+      "batch",
+      "Reconstruct, label, fit (and train) many sessions from a plan file (docs/batch.md)");
   batch->add_option("plan", args->plan, "Batch plan file (footscan-batch-plan JSON)");
   batch->add_option("--executor", args->executor, "local (this machine) or slurm")
       ->check(CLI::IsMember({"local", "slurm"}));
@@ -112,7 +117,7 @@ void SetupBatch(CLI::App& app, const GlobalOptions& global) {
   CLI::App* task = batch->add_subcommand("run-task", "Run one task of a plan (Slurm array "
                                                      "elements run this)");
   task->add_option("plan", args->plan, "Batch plan file")->required();
-  task->add_option("--task", args->task, "Task id, e.g. s01/recon/3")->required();
+  task->add_option("--task", args->task, "Task id, e.g. s01/recon/3, train, s02/apply")->required();
   task->add_option("--attempt", args->attempt, "Attempt number (recorded)")
       ->check(CLI::Range(1, 1000));
   task->callback([args, &global] { RunTask(*args, global); });
