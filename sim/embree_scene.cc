@@ -255,6 +255,17 @@ void EmbreeScene::Occluded(ShadowPacket16* packet, bool coherent) const {
   rtcOccluded16(packet->valid, rtc_scene_, &context, &packet->rays);
 }
 
+SurfacePoint EmbreeScene::Identify(const RayHit& hit) const {
+  SurfacePoint surface;
+  if (!hit.hit() || hit.geometry >= objects_.size() || !objects_[hit.geometry]) return surface;
+  const Object& object = *objects_[hit.geometry];
+  surface.mesh_index = object.mesh_index;
+  surface.sphere_index = object.sphere_index;
+  surface.foreground =
+      object.sphere != nullptr ? object.sphere->foreground : object.mesh->foreground;
+  return surface;
+}
+
 SurfacePoint EmbreeScene::Surface(const RayHit& hit, const Eigen::Vector3d& point,
                                   const Eigen::Vector3d& ray_direction) const {
   SurfacePoint surface;

@@ -87,6 +87,10 @@ class EmbreeScene {
   SurfacePoint Surface(const RayHit& hit, const Eigen::Vector3d& point,
                        const Eigen::Vector3d& ray_direction) const;
 
+  // Which scene object `hit` belongs to (foreground, mesh_index, sphere_index as Surface
+  // gives them) without shading: for the ground truth's mask.
+  SurfacePoint Identify(const RayHit& hit) const;
+
   size_t num_triangles() const { return num_triangles_; }
 
  private:

@@ -75,7 +75,13 @@ struct ProjectorLight {
   double free_path_m = 0.0;              // length of the path from the point that must be free
 };
 
-// A projector prepared for many light queries (parameters unpacked once).
+// A projector prepared for many light queries: everything that does not depend on the point
+// is computed once (the quaternion's scale, the projector's centre and the plate's normal as
+// calib/refractive_camera.h's RefractiveProject computes them per call, the inverse rotation),
+// and the per-point arithmetic is exactly that of calib's PinholeProject / RefractiveProject,
+// operation for operation, so the light is bit-identical to the calibration model's (tested).
+// A projector without distortion skips the Brown-Conrady polynomial, whose value is then
+// exactly the identity.
 class ProjectorLighting {
  public:
   // `plate` is needed for projectors below the glass (InvalidArgument otherwise) and must
@@ -89,18 +95,43 @@ class ProjectorLighting {
   std::optional<ProjectorLight> LightAt(const Eigen::Vector3d& point_in_world,
                                         const Eigen::Vector3d* normal = nullptr) const;
 
+  // LightAt for `count` <= kMaxBatch points at once (lit[i] = LightAt(points[i], &normals[i])
+  // has a value, lights[i] = its value), skipping lanes with active[i] false. The pattern
+  // lookups of all lanes are issued together, so their cache misses overlap.
+  static constexpr int kMaxBatch = 16;
+  void LightBatch(const Eigen::Vector3d* points, const Eigen::Vector3d* normals,
+                  const bool* active, int count, ProjectorLight* lights, bool* lit) const;
+
  private:
-  std::optional<ProjectorLight> FromAbove(const Eigen::Vector3d& point) const;
-  std::optional<ProjectorLight> FromBelow(const Eigen::Vector3d& point) const;
+  // Where a point's light comes from in the pattern: the projector pixel and, for a projector
+  // below the glass, the point moved onto the glass top if it came out a hair below it.
+  struct Located {
+    Eigen::Vector2d pixel;
+    Eigen::Vector3d point;
+    double height = 0.0;  // below: the point's height above the glass top
+  };
+  bool Locate(const Eigen::Vector3d& point, const Eigen::Vector3d* normal, Located* out) const;
+  bool LocateAbove(const Eigen::Vector3d& point, Located* out) const;
+  bool LocateBelow(const Eigen::Vector3d& point_in, Located* out) const;
+  std::optional<ProjectorLight> Finish(const Located& located, float value) const;
+  std::optional<ProjectorLight> FinishBelow(const Located& located, float value) const;
+  // calib's PinholeProjectFromCam, without the polynomial when there is no distortion.
+  bool ProjectFromCam(const double* point_in_cam, double* pixel) const;
 
   const Projector& projector_;
   const GlassPlate* plate_;
   double transmittance_;
   std::array<double, kPinholeNumParams> intrinsics_;
   double quaternion_[4];
+  double quaternion_scale_;  // 2 / |q|^2, as calib's QuaternionRotate computes it
+  Eigen::Quaterniond world_from_projector_;  // projector_from_world.rotation.inverse()
   std::array<double, kPlateNumParams> plate_params_{};
   Eigen::Vector3d center_;
   bool undistorted_;  // all distortion coefficients zero: unprojection is K^-1
+  // RefractiveProject's per-call constants (below the glass only).
+  double refract_center_[3] = {0.0, 0.0, 0.0};  // centre as -R^T t by QuaternionRotate
+  double refract_normal_[3] = {0.0, 0.0, 1.0};  // the plate normal, normalised
+  double refract_a_ = 0.0;                      // centre to the glass bottom, metres
 };
 
 // One query: ProjectorLighting(projector, plate, glass_transmittance).LightAt(point).

@@ -132,7 +132,7 @@ void StoreGroundTruth(const EmbreeScene& embree, const PathHit& path, int x, int
                       const RenderOptions& options, CameraRender* render) {
   uint8_t mask = 0;
   if (path.hit.hit()) {
-    const SurfacePoint surface = embree.Surface(path.hit, path.point, path.direction);
+    const SurfacePoint surface = embree.Identify(path.hit);
     render->depth_m(y, x) = static_cast<float>(path.depth_m);
     mask = surface.foreground ? 255 : 0;
     if (options.hit_ids) {

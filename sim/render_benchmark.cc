@@ -1,15 +1,20 @@
 // Renderer speed: primary rays per second per core, and a full frameset of the lab rig
 // (12 cameras, 1280 x 1024) at the default sampling, on the demo foot scene.
 //   build/<dir>/bench/render_benchmark [--contact_sheet=docs/images/render-contact-sheet.png]
-// With --contact_sheet the binary first renders one frameset and writes its contact sheet.
+// With --contact_sheet the binary first renders one frameset and writes its contact sheet;
+// with --frames=DIR it writes every camera's image (DIR/<camera>.png) and noise-free signal
+// (DIR/<camera>.f32, raw little-endian floats, row-major), to compare renderer versions bit
+// for bit (cmp).
 #include <benchmark/benchmark.h>
 
 #include <sys/resource.h>
 
 #include <cstring>
+#include <filesystem>
 #include <string>
 
 #include "calib/example_rigs.h"
+#include "core/file_util.h"
 #include "core/image.h"
 #include "core/parallel.h"
 #include "sim/render.h"
@@ -100,19 +105,40 @@ void WriteContactSheet(const std::string& path) {
   WriteImage(path, MakeContactSheet(frameset, 4, 0.25));
 }
 
+void WriteFrames(const std::string& directory) {
+  RenderOptions options;
+  options.keep_signal = true;
+  const FramesetRender frameset = RenderFrameset(DemoScene(), LabRig(), options);
+  std::filesystem::create_directories(directory);
+  for (const CameraRender& camera : frameset.cameras) {
+    const std::filesystem::path base = std::filesystem::path(directory) / camera.camera_name;
+    WriteImage(base.string() + ".png", camera.image);
+    const cv::Mat1f signal = camera.signal_dn.clone();  // continuous
+    WriteFileAtomic(base.string() + ".f32",
+                    std::string(reinterpret_cast<const char*>(signal.ptr<float>(0)),
+                                signal.total() * sizeof(float)));
+  }
+}
+
+// Runs `action(value)` for every --name=value argument and removes it from argv.
+template <typename Action>
+void TakeFlag(const char* flag, int* argc, char** argv, const Action& action) {
+  for (int i = 1; i < *argc; ++i) {
+    if (std::strncmp(argv[i], flag, std::strlen(flag)) == 0) {
+      action(std::string(argv[i] + std::strlen(flag)));
+      for (int j = i; j + 1 < *argc; ++j) argv[j] = argv[j + 1];
+      --*argc;
+      --i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace footscan
 
 int main(int argc, char** argv) {
-  constexpr const char* kFlag = "--contact_sheet=";
-  for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], kFlag, std::strlen(kFlag)) == 0) {
-      footscan::WriteContactSheet(argv[i] + std::strlen(kFlag));
-      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
-      --argc;
-      --i;
-    }
-  }
+  footscan::TakeFlag("--contact_sheet=", &argc, argv, footscan::WriteContactSheet);
+  footscan::TakeFlag("--frames=", &argc, argv, footscan::WriteFrames);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -69,11 +69,6 @@ bool SceneTracer::PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d
          InsideOutline(*exit);
 }
 
-bool SceneTracer::InsideOutline(const Eigen::Vector3d& point) const {
-  return std::abs(point.x()) <= 0.5 * plate_->size_x_m &&
-         std::abs(point.y()) <= 0.5 * plate_->size_y_m;
-}
-
 double SceneTracer::GlassEntry(const Eigen::Vector3d& origin,
                                const Eigen::Vector3d& direction) const {
   if (plate_ == nullptr) return kInfinity;
@@ -156,34 +151,39 @@ double SceneTracer::Radiance(const PathHit& path, size_t* shadow_rays) const {
 void SceneTracer::RadianceBatch(const PathHit* paths, int count, double* radiance,
                                 size_t* shadow_rays) const {
   SurfacePoint surfaces[kMaxBatch];
+  Eigen::Vector3d points[kMaxBatch], normals[kMaxBatch];
   double irradiance[kMaxBatch] = {}, contribution[kMaxBatch] = {};
-  bool lit[kMaxBatch];
+  bool hit[kMaxBatch], lit[kMaxBatch];
+  ProjectorLight lights[kMaxBatch];
   for (int lane = 0; lane < count; ++lane) {
     const PathHit& path = paths[lane];
-    if (!path.hit.hit()) continue;
+    hit[lane] = path.hit.hit();
+    if (!hit[lane]) continue;
     surfaces[lane] = embree_.Surface(path.hit, path.point, path.direction);
     irradiance[lane] = scene_.ambient_irradiance;
+    points[lane] = path.point;
+    normals[lane] = surfaces[lane].normal;
   }
   ShadowPacket16 packet;
   // Per light, in Radiance's order, so each path sums the same terms in the same order.
   for (const ProjectorLighting& lighting : lights_) {
+    lighting.LightBatch(points, normals, hit, count, lights, lit);
     packet.Reset();
     bool any_ray = false;
     for (int lane = 0; lane < count; ++lane) {
-      lit[lane] = false;
-      if (!paths[lane].hit.hit()) continue;
-      const Eigen::Vector3d& normal = surfaces[lane].normal;
-      const auto light = lighting.LightAt(paths[lane].point, &normal);
-      if (!light) continue;
-      const double cosine = normal.dot(light->to_light);
-      if (cosine <= 0.0) continue;
-      lit[lane] = true;
-      contribution[lane] = cosine * light->irradiance;
-      if (light->free_path_m > 2.0 * kShadowEpsilon) {
+      if (!lit[lane]) continue;
+      const ProjectorLight& light = lights[lane];
+      const double cosine = normals[lane].dot(light.to_light);
+      if (cosine <= 0.0) {
+        lit[lane] = false;
+        continue;
+      }
+      contribution[lane] = cosine * light.irradiance;
+      if (light.free_path_m > 2.0 * kShadowEpsilon) {
         ++*shadow_rays;
         any_ray = true;
-        packet.Set(lane, paths[lane].point, light->to_light, kShadowEpsilon,
-                   light->free_path_m - kShadowEpsilon);
+        packet.Set(lane, points[lane], light.to_light, kShadowEpsilon,
+                   light.free_path_m - kShadowEpsilon);
       }
     }
     if (any_ray) embree_.Occluded(&packet, /*coherent=*/true);

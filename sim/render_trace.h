@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "calib/refractive_camera.h"
@@ -73,7 +74,10 @@ class SceneTracer {
   const Scene& scene() const { return scene_; }
 
  private:
-  bool InsideOutline(const Eigen::Vector3d& point) const;
+  bool InsideOutline(const Eigen::Vector3d& point) const {
+    return std::abs(point.x()) <= 0.5 * plate_->size_x_m &&
+           std::abs(point.y()) <= 0.5 * plate_->size_y_m;
+  }
 
   const Scene& scene_;
   const EmbreeScene& embree_;

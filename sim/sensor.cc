@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/options.h"
+#include "core/parallel.h"
 #include "sim/render_random.h"
 
 namespace footscan {
@@ -19,6 +20,30 @@ void SensorOptions::Check() const {
   check.InRange("defocus_sigma_px", defocus_sigma_px, 0.0, 50.0);
 }
 
+namespace {
+
+// One row of the sensor: shot and read noise, rounding, clipping. `first_pixel` is the index
+// of the row's first pixel in the image (the noise key).
+void ConvertRow(const float* in, int width, uint64_t first_pixel, const SensorOptions& options,
+                double inverse_gain, uint64_t seed, uint8_t* out) {
+  for (int x = 0; x < width; ++x) {
+    double value = std::max(0.0, static_cast<double>(in[x]));
+    if (options.noise) {
+      const uint64_t key = render_random::Hash(seed, first_pixel + static_cast<uint64_t>(x));
+      const double shot = std::sqrt(value * inverse_gain) *
+                          render_random::Normal(render_random::Mix(key),
+                                                render_random::Mix(key + 1));
+      const double read = options.read_noise_dn *
+                          render_random::Normal(render_random::Mix(key + 2),
+                                                render_random::Mix(key + 3));
+      value += shot + read;
+    }
+    out[x] = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+  }
+}
+
+}  // namespace
+
 Image ApplySensor(const cv::Mat1f& signal_dn, const SensorOptions& options, uint64_t seed) {
   options.Check();
   if (signal_dn.empty()) throw InvalidArgument("ApplySensor: the signal image is empty");
@@ -29,25 +54,14 @@ Image ApplySensor(const cv::Mat1f& signal_dn, const SensorOptions& options, uint
   }
   Image image(ImageFormat{signal.cols, signal.rows, 1, SampleType::kU8});
   const double inverse_gain = 1.0 / options.electrons_per_dn;
-  for (int y = 0; y < signal.rows; ++y) {
-    const float* in = signal[y];
-    uint8_t* out = image.Row(y);
-    for (int x = 0; x < signal.cols; ++x) {
-      double value = std::max(0.0, static_cast<double>(in[x]));
-      if (options.noise) {
-        const uint64_t pixel = static_cast<uint64_t>(y) * signal.cols + x;
-        const uint64_t key = render_random::Hash(seed, pixel);
-        const double shot = std::sqrt(value * inverse_gain) *
-                            render_random::Normal(render_random::Mix(key),
-                                                  render_random::Mix(key + 1));
-        const double read = options.read_noise_dn *
-                            render_random::Normal(render_random::Mix(key + 2),
-                                                  render_random::Mix(key + 3));
-        value += shot + read;
-      }
-      out[x] = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+  // Rows in parallel: the noise of a pixel is a hash of (seed, pixel), so the image does not
+  // depend on the split.
+  ParallelForRange(0, static_cast<size_t>(signal.rows), [&](size_t row_begin, size_t row_end) {
+    for (int y = static_cast<int>(row_begin); y < static_cast<int>(row_end); ++y) {
+      ConvertRow(signal[y], signal.cols, static_cast<uint64_t>(y) * signal.cols, options,
+                 inverse_gain, seed, image.Row(y));
     }
-  }
+  }, /*grain=*/16);
   return image;
 }
 
