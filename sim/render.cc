@@ -217,10 +217,14 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
   };
 
   // Pass 2: the stratified samples of every other pixel.
+  std::vector<uint64_t> sample_mix(static_cast<size_t>(samples));
+  for (int s = 0; s < samples; ++s) sample_mix[s] = render_random::Mix(static_cast<uint64_t>(s));
   ParallelForRange(0, static_cast<size_t>(height), [&](size_t row_begin, size_t row_end) {
     size_t shadow_rays = 0, primary_rays = 0;
     std::vector<int> sampled;
+    std::vector<uint64_t> pixel_keys;  // Hash(camera_seed, pixel) of the sampled pixels
     sampled.reserve(static_cast<size_t>(width));
+    pixel_keys.reserve(static_cast<size_t>(width));
     for (int y = static_cast<int>(row_begin); y < static_cast<int>(row_end); ++y) {
       float* out = signal[y];
       sampled.clear();
@@ -231,14 +235,20 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
           sampled.push_back(x);
         }
       }
+      pixel_keys.resize(sampled.size());
+      for (size_t p = 0; p < sampled.size(); ++p) {
+        pixel_keys[p] =
+            render_random::Hash(camera_seed, static_cast<uint64_t>(y) * width + sampled[p]);
+      }
       const int count = static_cast<int>(sampled.size()) * samples;
       // Stratified jittered samples: sample s of pixel x at cell (s % n, s / n).
       TraceInPackets(
           embree, tracer, count,
           [&](int i, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
-            const int x = sampled[static_cast<size_t>(i / samples)], s = i % samples;
-            const uint64_t key = render_random::Hash(
-                camera_seed, static_cast<uint64_t>(y) * width + x, static_cast<uint64_t>(s));
+            const size_t p = static_cast<size_t>(i / samples);
+            const int x = sampled[p], s = i % samples;
+            // = Hash(camera_seed, pixel, s) = Mix(Hash(camera_seed, pixel) ^ Mix(s)).
+            const uint64_t key = render_random::Mix(pixel_keys[p] ^ sample_mix[s]);
             const double jx = render_random::UnitDouble(render_random::Mix(key));
             const double jy = render_random::UnitDouble(render_random::Mix(key + 1));
             *origin = center;
@@ -291,9 +301,12 @@ FramesetRender RenderCameras(const Scene& scene, const Rig& rig,
 
   FramesetRender frameset;
   Counters counters;
-  for (const RigCamera* camera : cameras) {
-    frameset.cameras.push_back(RenderOneCamera(embree, tracer, *camera, options, &counters));
-  }
+  // Cameras in parallel as well as their rows (nested TBB loops), so that one camera's serial
+  // parts (ray table, allocation) overlap another's tracing. Images do not depend on it.
+  frameset.cameras.resize(cameras.size());
+  ParallelFor(0, cameras.size(), [&](size_t i) {
+    frameset.cameras[i] = RenderOneCamera(embree, tracer, *cameras[i], options, &counters);
+  });
   RenderSummary& summary = frameset.summary;
   summary.num_cameras = cameras.size();
   summary.num_triangles = embree.num_triangles();
