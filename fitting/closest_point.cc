@@ -4,6 +4,7 @@
 #include <nanoflann.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "core/error.h"
@@ -52,6 +53,13 @@ int PointKdTree::Nearest(const Eigen::Vector3d& query, double* squared_distance)
   index_->tree.knnSearch(query.data(), 1, &index, &distance);
   if (squared_distance != nullptr) *squared_distance = distance;
   return static_cast<int>(index);
+}
+
+int PointKdTree::KNearest(const Eigen::Vector3d& query, int k, uint32_t* indices,
+                          double* squared) const {
+  if (!index_ || k <= 0) return 0;
+  return static_cast<int>(
+      index_->tree.knnSearch(query.data(), static_cast<size_t>(k), indices, squared));
 }
 
 std::vector<int> PointKdTree::KNearest(const Eigen::Vector3d& query, int k) const {
@@ -103,17 +111,26 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
 
 MeshClosestPoint::MeshClosestPoint(const VertexMatrix& vertices, const FaceMatrix& faces,
                                    int candidate_vertices)
-    : tree_(vertices), faces_(faces), candidate_vertices_(std::max(1, candidate_vertices)) {
-  vertex_faces_.resize(static_cast<size_t>(vertices.rows()));
+    : tree_(vertices),
+      faces_(faces),
+      candidate_vertices_(std::clamp(candidate_vertices, 1, kMaxCandidates)) {
+  const int nv = static_cast<int>(vertices.rows());
+  vertex_face_start_.assign(static_cast<size_t>(nv) + 1, 0);
   for (int f = 0; f < faces_.rows(); ++f) {
     for (int k = 0; k < 3; ++k) {
       const int v = faces_(f, k);
-      if (v < 0 || v >= vertices.rows()) {
+      if (v < 0 || v >= nv) {
         throw InvalidArgument("MeshClosestPoint: face " + std::to_string(f) +
                               " has vertex index " + std::to_string(v) + " out of range");
       }
-      vertex_faces_[static_cast<size_t>(v)].push_back(f);
+      ++vertex_face_start_[static_cast<size_t>(v) + 1];
     }
+  }
+  for (int v = 0; v < nv; ++v) vertex_face_start_[v + 1] += vertex_face_start_[v];
+  vertex_faces_.resize(static_cast<size_t>(vertex_face_start_[nv]));
+  std::vector<int> fill(vertex_face_start_.begin(), vertex_face_start_.end() - 1);
+  for (int f = 0; f < faces_.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) vertex_faces_[fill[faces_(f, k)]++] = f;
   }
 }
 
@@ -121,16 +138,22 @@ SurfacePoint MeshClosestPoint::Query(const Eigen::Vector3d& p) const {
   SurfacePoint best;
   best.distance = std::numeric_limits<double>::infinity();
   const VertexMatrix& v = tree_.points();
-  for (int vertex : tree_.KNearest(p, candidate_vertices_)) {
-    for (int f : vertex_faces_[static_cast<size_t>(vertex)]) {
+  uint32_t nearest[kMaxCandidates];
+  double squared[kMaxCandidates];
+  const int found = tree_.KNearest(p, candidate_vertices_, nearest, squared);
+  for (int n = 0; n < found; ++n) {
+    const int vertex = static_cast<int>(nearest[n]);
+    for (int k = vertex_face_start_[vertex]; k < vertex_face_start_[vertex + 1]; ++k) {
+      const int f = vertex_faces_[k];
       Eigen::Vector3d weights;
       const Eigen::Vector3d q = ClosestPointOnTriangle(
           p, v.row(faces_(f, 0)).transpose(), v.row(faces_(f, 1)).transpose(),
           v.row(faces_(f, 2)).transpose(), &weights);
-      const double d = (q - p).norm();
-      if (d < best.distance) best = SurfacePoint{f, weights, q, d};
+      const double d2 = (q - p).squaredNorm();
+      if (d2 < best.distance) best = SurfacePoint{f, weights, q, d2};
     }
   }
+  if (best.face >= 0) best.distance = std::sqrt(best.distance);
   return best;
 }
 

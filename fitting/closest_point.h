@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -28,6 +29,8 @@ class PointKdTree {
   int Nearest(const Eigen::Vector3d& query, double* squared_distance = nullptr) const;
   // Indices of the k nearest points, nearest first (fewer when the tree is smaller).
   std::vector<int> KNearest(const Eigen::Vector3d& query, int k) const;
+  // The same into caller-owned arrays of k entries (no allocation); returns the count found.
+  int KNearest(const Eigen::Vector3d& query, int k, uint32_t* indices, double* squared) const;
 
  private:
   struct Index;
@@ -50,7 +53,8 @@ struct SurfacePoint {
 // Closest points on a triangle mesh (vertices and faces copied).
 class MeshClosestPoint {
  public:
-  // `candidate_vertices`: nearest mesh vertices whose incident faces are searched.
+  static constexpr int kMaxCandidates = 32;
+  // `candidate_vertices`: nearest mesh vertices whose incident faces are searched, [1, 32].
   MeshClosestPoint(const VertexMatrix& vertices, const FaceMatrix& faces,
                    int candidate_vertices = 4);
   SurfacePoint Query(const Eigen::Vector3d& p) const;
@@ -60,7 +64,7 @@ class MeshClosestPoint {
  private:
   PointKdTree tree_;
   FaceMatrix faces_;
-  std::vector<std::vector<int>> vertex_faces_;
+  std::vector<int> vertex_face_start_, vertex_faces_;  // CSR: the faces around each vertex
   int candidate_vertices_;
 };
 

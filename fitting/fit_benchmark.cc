@@ -73,6 +73,8 @@ void BM_FirstFrame(benchmark::State& state) {
   for (auto _ : state) {
     const FrameFit fit = fitter.Fit(data.first, fitter.Initialize(data.first));
     benchmark::DoNotOptimize(fit.params.pose.data());
+    state.counters["updates"] = fit.residuals.outer_iterations;
+    state.counters["iterations"] = fit.residuals.solver_iterations;
   }
 }
 BENCHMARK(BM_FirstFrame)->Arg(10)->Arg(20)->Unit(benchmark::kMillisecond);
@@ -86,6 +88,8 @@ void BM_TrackedFrame(benchmark::State& state) {
   for (auto _ : state) {
     const FrameFit fit = tracker.Fit(data.next, previous.params, &previous.params);
     benchmark::DoNotOptimize(fit.params.pose.data());
+    state.counters["updates"] = fit.residuals.outer_iterations;
+    state.counters["iterations"] = fit.residuals.solver_iterations;
   }
 }
 BENCHMARK(BM_TrackedFrame)->Unit(benchmark::kMillisecond);

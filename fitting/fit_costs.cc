@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <string>
 
 #include "core/error.h"
@@ -120,9 +121,11 @@ void FootWorldVerticesJacobian(const SuprModel& model, const FootFitParams& para
 FootSurfaceCost::FootSurfaceCost(const SuprModel& model,
                                  std::shared_ptr<const SuprEvaluator> evaluator,
                                  std::vector<SurfaceRow> rows, int num_betas,
-                                 double robust_scale_m, VertexMatrix rest_offsets)
+                                 double robust_scale_m, VertexMatrix rest_offsets,
+                                 std::shared_ptr<const FootVertexJacobian> jacobian)
     : model_(model),
       evaluator_(std::move(evaluator)),
+      jacobian_(std::move(jacobian)),
       rows_(std::move(rows)),
       num_betas_(num_betas),
       robust_scale_m_(robust_scale_m),
@@ -135,29 +138,48 @@ FootSurfaceCost::FootSurfaceCost(const SuprModel& model,
   }
   if (!(robust_scale_m_ > 0.0)) throw InvalidArgument("FootSurfaceCost: robust scale must be > 0");
   const int nv = model_.num_vertices();
-  std::vector<Eigen::Triplet<double>> triplets;
+  if (!jacobian_) jacobian_ = std::make_shared<const FootVertexJacobian>(model_);
+  if (jacobian_->num_vertices() != nv) {
+    throw InvalidArgument("FootSurfaceCost: the vertex Jacobian is of another model");
+  }
+  // The rows' matrix in CSR order: each row's vertices sorted, repeated vertices summed.
   offsets_.resize(static_cast<Eigen::Index>(rows_.size()));
+  Eigen::VectorXi row_sizes(static_cast<Eigen::Index>(rows_.size()));
   for (size_t i = 0; i < rows_.size(); ++i) {
     const SurfaceRow& row = rows_[i];
     if (row.vertices.size() != row.coefficients.size()) {
       throw InvalidArgument("FootSurfaceCost: row " + std::to_string(i) +
                             " has unequal vertex and coefficient counts");
     }
-    for (size_t k = 0; k < row.vertices.size(); ++k) {
-      const int v = row.vertices[k];
+    for (const int v : row.vertices) {
       if (v < 0 || v >= nv) {
         throw InvalidArgument("FootSurfaceCost: row " + std::to_string(i) + " uses vertex " +
                               std::to_string(v) + " of a " + std::to_string(nv) +
                               "-vertex model");
       }
-      for (int a = 0; a < 3; ++a) {
-        triplets.emplace_back(static_cast<int>(i), 3 * v + a, row.coefficients[k][a]);
-      }
     }
+    row_sizes[static_cast<Eigen::Index>(i)] = 3 * static_cast<int>(row.vertices.size());
     offsets_[static_cast<Eigen::Index>(i)] = row.offset;
   }
   matrix_.resize(static_cast<Eigen::Index>(rows_.size()), 3 * nv);
-  matrix_.setFromTriplets(triplets.begin(), triplets.end());
+  matrix_.reserve(row_sizes);
+  std::vector<int> order;
+  for (size_t i = 0; i < rows_.size(); ++i) {
+    const SurfaceRow& row = rows_[i];
+    order.resize(row.vertices.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(),
+              [&](int a, int b) { return row.vertices[a] < row.vertices[b]; });
+    for (size_t k = 0; k < order.size(); ++k) {
+      const int v = row.vertices[order[k]];
+      Eigen::Vector3d c = row.coefficients[order[k]];
+      while (k + 1 < order.size() && row.vertices[order[k + 1]] == v) {
+        c += row.coefficients[order[++k]];
+      }
+      for (int a = 0; a < 3; ++a) matrix_.insert(static_cast<Eigen::Index>(i), 3 * v + a) = c[a];
+    }
+  }
+  matrix_.makeCompressed();
   set_num_residuals(static_cast<int>(rows_.size()));
   mutable_parameter_block_sizes()->assign({3, 3, 3 * (model_.num_joints() - 1)});
   if (num_betas_ > 0) mutable_parameter_block_sizes()->push_back(num_betas_);
@@ -193,10 +215,10 @@ bool FootSurfaceCost::Evaluate(double const* const* parameters, double* residual
     any_active = any_active || active[b];
   }
   VertexMatrix world;
-  Eigen::MatrixXd vertex_jacobian;
+  RowMajorMatrix vertex_jacobian;  // 3V x P
   const VertexMatrix* offsets = rest_offsets_.rows() > 0 ? &rest_offsets_ : nullptr;
   if (any_active) {
-    FootWorldVerticesJacobian(model_, params, active, &world, &vertex_jacobian, offsets);
+    jacobian_->Evaluate(params, active, &world, &vertex_jacobian, offsets);
   } else {
     world = FootWorldVertices(*evaluator_, params, offsets);
   }
@@ -217,14 +239,24 @@ bool FootSurfaceCost::Evaluate(double const* const* parameters, double* residual
     scale[i] = row.weight * dpsi;
   }
   if (!any_active) return true;
-  const Eigen::MatrixXd j = scale.asDiagonal() * (matrix_ * vertex_jacobian);  // m x P
+  // Row i of the Jacobian: scale_i sum_k c_ik J_k (J_k the vertex Jacobian's row 3v + axis).
   const int sizes[4] = {3, 3, 3 * (nj - 1), num_betas_};
-  int column = 0;
-  for (int b = 0; b < num_blocks; ++b) {
-    if (!active[b]) continue;
-    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-        jacobians[b], m, sizes[b]) = j.middleCols(column, sizes[b]);
-    column += sizes[b];
+  const int num_columns = static_cast<int>(vertex_jacobian.cols());
+  Eigen::RowVectorXd j_row(num_columns);
+  for (int i = 0; i < m; ++i) {
+    j_row.setZero();
+    if (scale[i] != 0.0) {
+      for (SparseRows::InnerIterator it(matrix_, i); it; ++it) {
+        j_row.noalias() += it.value() * vertex_jacobian.row(it.col());
+      }
+      j_row *= scale[i];
+    }
+    int column = 0;
+    for (int b = 0; b < num_blocks; ++b) {
+      if (!active[b]) continue;
+      std::copy_n(j_row.data() + column, sizes[b], jacobians[b] + static_cast<long>(i) * sizes[b]);
+      column += sizes[b];
+    }
   }
   return true;
 }

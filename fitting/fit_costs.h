@@ -12,8 +12,9 @@
 // each robustified as r_i = w_i psi(e_i), psi(e) = sign(e) sqrt(rho(e^2)) with Cauchy's
 // rho(s) = c^2 log(1 + s / c^2) (so sum r_i^2 = sum w_i^2 rho(e_i^2)), and glass rows
 // r_i = w_i min(e_i, 0) that push vertices up to the glass top. The Jacobian of the vertices
-// comes from SuprForward<ceres::Jet> in strides of 16 parameters; the rows' Jacobians follow
-// by the chain rule. The priors are plain functors (JointLimitCost) or ceres::NormalPrior.
+// is analytic (FootVertexJacobian; SuprForward<ceres::Jet> in FootWorldVerticesJacobian is
+// its reference in the tests); the rows' Jacobians follow by the chain rule, skipping rows
+// whose derivative is zero (glass rows above the glass). The priors are plain functors (JointLimitCost) or ceres::NormalPrior.
 #pragma once
 
 #include <ceres/ceres.h>
@@ -54,6 +55,33 @@ void FootWorldVerticesJacobian(const SuprModel& model, const FootFitParams& para
                                Eigen::MatrixXd* jacobian,
                                const VertexMatrix* rest_offsets = nullptr);
 
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The same Jacobian analytically (fit_costs_jacobian.cc gives the formulas): the model's
+// sparse skinning weights and posedirs blocks, its joint regressor applied to the shape space,
+// precomputed once; one evaluation costs about as much as two forward passes in double (the
+// Jet path above is 3-4 passes in 16-component Jets). Row-major (3V x P) for the rows' product.
+class FootVertexJacobian {
+ public:
+  explicit FootVertexJacobian(const SuprModel& model);
+  void Evaluate(const FootFitParams& params, const bool active[4], VertexMatrix* vertices,
+                RowMajorMatrix* jacobian, const VertexMatrix* rest_offsets = nullptr) const;
+  int num_vertices() const { return num_vertices_; }
+
+ private:
+  int num_vertices_ = 0;
+  std::vector<int> parents_;
+  Eigen::VectorXd v_template_;        // 3V
+  Eigen::MatrixXd shapedirs_;         // 3V x B
+  Eigen::VectorXd joints_template_;   // 3J: J_regressor [vec(T); 1]
+  Eigen::MatrixXd joints_shapedirs_;  // 3J x B: J_regressor[:, :3V] S
+  std::vector<int> weight_start_, weight_joint_;  // CSR by vertex over the joints
+  std::vector<double> weight_val_;
+  std::vector<int> pose_start_, pose_joint_;      // CSR by vertex: nonzero posedirs blocks
+  std::vector<Eigen::Matrix<double, 3, 4>, Eigen::aligned_allocator<Eigen::Matrix<double, 3, 4>>>
+      pose_val_;
+};
+
 // One residual row of FootSurfaceCost: e = sum_k coeff_k . x_{vertex_k} - offset.
 struct SurfaceRow {
   enum class Kind { kRobust, kGlass };
@@ -68,9 +96,11 @@ class FootSurfaceCost : public ceres::CostFunction {
  public:
   // `robust_scale_m`: c of the Cauchy loss (metres, > 0). The model must outlive the cost.
   // `rest_offsets`: empty or V x 3 constant rest-pose offsets (the deformer stage's).
+  // `jacobian`: the model's FootVertexJacobian to share (null: the cost builds its own).
   FootSurfaceCost(const SuprModel& model, std::shared_ptr<const SuprEvaluator> evaluator,
                   std::vector<SurfaceRow> rows, int num_betas, double robust_scale_m,
-                  VertexMatrix rest_offsets = VertexMatrix());
+                  VertexMatrix rest_offsets = VertexMatrix(),
+                  std::shared_ptr<const FootVertexJacobian> jacobian = nullptr);
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -81,8 +111,10 @@ class FootSurfaceCost : public ceres::CostFunction {
  private:
   const SuprModel& model_;
   std::shared_ptr<const SuprEvaluator> evaluator_;
+  std::shared_ptr<const FootVertexJacobian> jacobian_;
   std::vector<SurfaceRow> rows_;
-  Eigen::SparseMatrix<double, Eigen::RowMajor> matrix_;  // rows x 3V
+  using SparseRows = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  SparseRows matrix_;  // rows x 3V
   Eigen::VectorXd offsets_;
   int num_betas_;
   double robust_scale_m_;

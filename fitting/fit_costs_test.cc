@@ -99,6 +99,42 @@ TEST(FitCosts, SurfaceCostMatchesNumericDifferentiation) {
   ExpectJacobianMatchesCentralDifferences(cost, parameters, 1e-7, 1e-5);
 }
 
+// The analytic vertex Jacobian equals the Jet (automatic differentiation) one, every block
+// and with subsets of blocks active, with and without rest offsets: |difference| <= 1e-10 of
+// max(1, |entry|) (both exact up to rounding).
+TEST(FitCosts, AnalyticVertexJacobianEqualsAutomaticDifferentiation) {
+  const SuprModel model = SmallModel();
+  const FootVertexJacobian analytic(model);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  VertexMatrix offsets(model.num_vertices(), 3);
+  for (int i = 0; i < offsets.size(); ++i) offsets.data()[i] = noise(rng);
+  const bool subsets[3][4] = {{true, true, true, true}, {false, false, true, false},
+                              {true, false, false, true}};
+  for (int seed = 0; seed < 3; ++seed) {
+    const FootFitParams p = RandomParams(model, 2 + seed, 20 + static_cast<uint32_t>(seed));
+    for (const auto& active : subsets) {
+      const VertexMatrix* with_offsets = &offsets;
+      for (const VertexMatrix* rest : {static_cast<const VertexMatrix*>(nullptr), with_offsets}) {
+        VertexMatrix x_jet, x_analytic;
+        Eigen::MatrixXd j_jet;
+        RowMajorMatrix j_analytic;
+        FootWorldVerticesJacobian(model, p, active, &x_jet, &j_jet, rest);
+        analytic.Evaluate(p, active, &x_analytic, &j_analytic, rest);
+        ASSERT_EQ(j_analytic.rows(), j_jet.rows());
+        ASSERT_EQ(j_analytic.cols(), j_jet.cols());
+        EXPECT_LT((x_analytic - x_jet).cwiseAbs().maxCoeff(), 1e-12);
+        for (Eigen::Index r = 0; r < j_jet.rows(); ++r) {
+          for (Eigen::Index c = 0; c < j_jet.cols(); ++c) {
+            ASSERT_NEAR(j_analytic(r, c), j_jet(r, c), 1e-10 * std::max(1.0, std::abs(j_jet(r, c))))
+                << "seed " << seed << " row " << r << " column " << c;
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(FitCosts, RobustResidualIsCauchy) {
   const double c = 0.004;
   for (double e : {-0.02, -0.003, 1e-9, 0.001, 0.05}) {

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
+#include <memory>
 
 #include "core/error.h"
 #include "core/logging.h"
@@ -22,34 +22,56 @@ struct FootFitter::Problem {
   std::vector<SurfaceRow> rows;
   std::vector<int> model_sample;         // surface vertices of the model -> scan rows
   const VertexMatrix* rest_offsets = nullptr;  // the deformer stage's (constant), or null
+  std::shared_ptr<const MeshClosestPoint> closest;  // on surface_vertices, of the last update
 };
 
 namespace {
 
-using RowMap = std::map<int, Eigen::Vector3d>;
+// One row's coefficient 3-vectors per model vertex: a dense scratch array with the list of
+// the vertices touched (a row touches some tens of the model's vertices).
+class RowBuilder {
+ public:
+  explicit RowBuilder(int num_vertices)
+      : sum_(static_cast<size_t>(num_vertices), Eigen::Vector3d::Zero()),
+        used_(static_cast<size_t>(num_vertices), 0) {}
 
-// Adds weight * n * (surface vertex s as a combination of model vertices) to `out`.
-void AddSurfaceVertex(const SubdivisionMap& surface, int s, double weight,
-                      const Eigen::Vector3d& n, RowMap& out) {
-  for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(surface.fine_from_coarse, s);
-       it; ++it) {
-    auto [pos, inserted] = out.try_emplace(static_cast<int>(it.col()), Eigen::Vector3d::Zero());
-    pos->second += weight * it.value() * n;
+  // Adds weight * n * (surface vertex s as a combination of model vertices).
+  void AddSurfaceVertex(const SubdivisionMap& surface, int s, double weight,
+                        const Eigen::Vector3d& n) {
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(surface.fine_from_coarse,
+                                                                         s);
+         it; ++it) {
+      const int v = static_cast<int>(it.col());
+      if (!used_[v]) {
+        used_[v] = 1;
+        touched_.push_back(v);
+      }
+      sum_[v] += weight * it.value() * n;
+    }
   }
-}
 
-SurfaceRow MakeRow(const RowMap& coefficients, double offset, double weight,
-                   SurfaceRow::Kind kind) {
-  SurfaceRow row;
-  row.kind = kind;
-  row.weight = weight;
-  row.offset = offset;
-  for (const auto& [v, c] : coefficients) {
-    row.vertices.push_back(v);
-    row.coefficients.push_back(c);
+  // The row of the accumulated coefficients; the builder is empty again afterwards.
+  SurfaceRow Take(double offset, double weight, SurfaceRow::Kind kind) {
+    SurfaceRow row;
+    row.kind = kind;
+    row.weight = weight;
+    row.offset = offset;
+    row.vertices = touched_;
+    row.coefficients.reserve(touched_.size());
+    for (const int v : touched_) {
+      row.coefficients.push_back(sum_[v]);
+      sum_[v].setZero();
+      used_[v] = 0;
+    }
+    touched_.clear();
+    return row;
   }
-  return row;
-}
+
+ private:
+  std::vector<Eigen::Vector3d> sum_;
+  std::vector<uint8_t> used_;
+  std::vector<int> touched_;
+};
 
 }  // namespace
 
@@ -66,7 +88,10 @@ void FootFitter::UpdateCorrespondences(Problem& problem) const {
   const double sigma = options_.data_sigma_m, max_d = options_.max_correspondence_m;
   problem.rows.clear();
   // Scan -> model surface: closest point on the surface triangles, the surface normal there.
-  const MeshClosestPoint closest(problem.surface_vertices, surface_.fine_faces, 4);
+  problem.closest =
+      std::make_shared<const MeshClosestPoint>(problem.surface_vertices, surface_.fine_faces, 4);
+  const MeshClosestPoint& closest = *problem.closest;
+  RowBuilder builder(model_->num_vertices());
   const double scan_weight = 1.0 / (sigma * std::sqrt(std::max<size_t>(1, scan.sample.size())));
   for (int i : scan.sample) {
     const Eigen::Vector3d p = scan.vertices.row(i).transpose();
@@ -78,11 +103,10 @@ void FootFitter::UpdateCorrespondences(Problem& problem) const {
     }
     if (n.norm() < 1e-9) continue;
     n.normalize();
-    RowMap coefficients;
     for (int c = 0; c < 3; ++c) {
-      AddSurfaceVertex(surface_, surface_.fine_faces(sp.face, c), sp.weights[c], n, coefficients);
+      builder.AddSurfaceVertex(surface_, surface_.fine_faces(sp.face, c), sp.weights[c], n);
     }
-    problem.rows.push_back(MakeRow(coefficients, n.dot(p), scan_weight, SurfaceRow::Kind::kRobust));
+    problem.rows.push_back(builder.Take(n.dot(p), scan_weight, SurfaceRow::Kind::kRobust));
   }
   // Model surface -> scan (below the scan's top cut) and the glass rows outside the contact.
   const double model_weight =
@@ -101,10 +125,9 @@ void FootFitter::UpdateCorrespondences(Problem& problem) const {
     const int s = problem.model_sample[k];
     const Eigen::Vector3d x = problem.surface_vertices.row(s).transpose();
     if (options_.glass_weight > 0 && !problem.surface_contact[k]) {
-      RowMap coefficients;
-      AddSurfaceVertex(surface_, s, 1.0, Eigen::Vector3d::UnitZ(), coefficients);
-      problem.rows.push_back(MakeRow(coefficients, options_.contact.glass_z_m, glass_weight,
-                                     SurfaceRow::Kind::kGlass));
+      builder.AddSurfaceVertex(surface_, s, 1.0, Eigen::Vector3d::UnitZ());
+      problem.rows.push_back(
+          builder.Take(options_.contact.glass_z_m, glass_weight, SurfaceRow::Kind::kGlass));
     }
     if (options_.model_to_scan_weight <= 0 || x.z() > top) continue;
     double d2 = 0.0;
@@ -112,17 +135,17 @@ void FootFitter::UpdateCorrespondences(Problem& problem) const {
     if (q < 0 || d2 > max_d * max_d) continue;
     const Eigen::Vector3d n = scan.normals.row(q).transpose();
     if (n.squaredNorm() < 0.5) continue;
-    RowMap coefficients;
-    AddSurfaceVertex(surface_, s, 1.0, n, coefficients);
-    problem.rows.push_back(MakeRow(coefficients, n.dot(scan.vertices.row(q).transpose()),
-                                   model_weight, SurfaceRow::Kind::kRobust));
+    builder.AddSurfaceVertex(surface_, s, 1.0, n);
+    problem.rows.push_back(builder.Take(n.dot(scan.vertices.row(q).transpose()), model_weight,
+                                        SurfaceRow::Kind::kRobust));
   }
 }
 
 FitResiduals FootFitter::MeasureResiduals(const Problem& problem) const {
   FitResiduals out;
   const PreparedScan& scan = *problem.scan;
-  const MeshClosestPoint closest(problem.surface_vertices, surface_.fine_faces, 4);
+  // The closest-point structure of the last correspondence update (same surface).
+  const MeshClosestPoint& closest = *problem.closest;
   double sum = 0, sum2 = 0;
   int inliers = 0;
   for (int i : scan.sample) {
@@ -169,6 +192,7 @@ std::vector<FrameFit> FootFitter::FitFrames(const std::vector<const PreparedScan
   for (int k = 0; k < want; ++k) {
     model_sample.push_back(static_cast<int>(static_cast<long>(k) * num_surface / want));
   }
+  const auto vertex_jacobian = std::make_shared<const FootVertexJacobian>(*model_);
   std::vector<Problem> problems(scans.size());
   Eigen::VectorXd betas = starts[0].betas;
   if (betas.size() != nb) betas = Eigen::VectorXd::Zero(nb);
@@ -202,7 +226,8 @@ std::vector<FrameFit> FootFitter::FitFrames(const std::vector<const PreparedScan
       if (nb > 0) blocks.push_back(betas.data());
       ceres_problem.AddResidualBlock(
           new FootSurfaceCost(*model_, evaluator_, problem.rows, nb, options_.robust_scale_m,
-                              rest_offsets != nullptr ? *rest_offsets : VertexMatrix()),
+                              rest_offsets != nullptr ? *rest_offsets : VertexMatrix(),
+                              vertex_jacobian),
           nullptr, blocks);
       const int np = static_cast<int>(p.pose.size());
       if (options_.pose_prior_weight > 0) {
