@@ -136,8 +136,9 @@ double ModelMeshDistance(const std::filesystem::path& a, const std::filesystem::
 
 // The batch's fit API: one shape estimate (written and read back), then frame chunks with the
 // fixed shape. Two chunks give the frames before the boundary bit-identically and the frames
-// after it within 1 mm (a chunk start is initialised automatically instead of tracked: docs/
-// batch.md, "Chunking"); chunks that start from the previous chunk's last record equal one
+// from it on within 1 mm mean and 5 mm max model-vertex distance (measured 0.60 / 3.19 mm at
+// the boundary, decaying; a chunk start is initialised automatically instead of tracked:
+// docs/batch.md, "Chunking and its tolerance"); chunks that start from the previous chunk's last record equal one
 // chunk exactly, and a chunk resumes from its records.
 TEST(FitSequence, ChunksWithAFixedShapeMatchOneChunk) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "footscan_fit_chunk_test";
@@ -173,7 +174,7 @@ TEST(FitSequence, ChunksWithAFixedShapeMatchOneChunk) {
     if (id < 3) {
       EXPECT_EQ(distances.maxCoeff(), 0.0) << "frameset " << id;
     } else {
-      EXPECT_LT(distances.mean(), 0.002) << "frameset " << id;
+      EXPECT_LT(distances.mean(), 0.001) << "frameset " << id;
       EXPECT_LT(distances.maxCoeff(), 0.005) << "frameset " << id;
     }
   }

@@ -206,6 +206,7 @@ void RunTrainTask(const BatchPlan& plan, const TaskGraph& graph, const BatchTask
   options.batch_size = train.batch_size;
   // Held out: whole sessions (fitting/deformer_training.h decides what a single one gives).
   options.validation_fraction = train.validation_fraction;
+  options.allow_no_validation = train.allow_no_validation;
   DeformerNetwork network(dataset.layout, DeformerArchitecture{}, train.seed);
   const DeformerTrainSummary summary = TrainDeformer(dataset, options, network);
   fs::create_directories(train.output.parent_path());

@@ -181,7 +181,7 @@ void ParseTrain(const JsonReader& root, int version, BatchPlan& plan) {
   if (!step) root.Fail("train", "expected no train settings: the plan's steps do not include \"train\"");
   const JsonReader train = root.Object("train");
   train.ExpectOnlyKeys({"output", "sessions", "apply_to", "epochs", "patience", "seed",
-                        "validation_fraction", "batch_size"});
+                        "validation_fraction", "allow_no_validation", "batch_size"});
   PlanTrainOptions& out = plan.train;
   const std::string output = train.Get<std::string>("output");
   if (output.empty()) train.Fail("output", "expected a file name (the network .npz)");
@@ -198,6 +198,7 @@ void ParseTrain(const JsonReader& root, int version, BatchPlan& plan) {
   out.seed = train.GetOr<uint64_t>("seed", 1);
   out.validation_fraction = Ranged(train, "validation_fraction", 0.2, 0.0, 0.9);
   out.batch_size = Ranged(train, "batch_size", 64, 1, 100000);
+  out.allow_no_validation = train.GetOr<bool>("allow_no_validation", false);
   // One network for one model: every session it touches uses the same model file.
   const fs::path& model = plan.sessions[plan.SessionIndex(out.sessions[0])].model;
   for (const std::string key : {"sessions", "apply_to"}) {
@@ -304,6 +305,7 @@ nlohmann::json BatchPlan::ToJson() const {
                      {"patience", train.patience},
                      {"seed", train.seed},
                      {"validation_fraction", train.validation_fraction},
+                     {"allow_no_validation", train.allow_no_validation},
                      {"batch_size", train.batch_size}};
   }
   json["executor"] = {{"frames_per_task", executor.frames_per_task},

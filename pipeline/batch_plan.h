@@ -66,6 +66,7 @@ struct PlanTrainOptions {
   int patience = 30;                     // early-stopping patience (epochs), [1, 100000]
   uint64_t seed = 1;                     // initialisation, shuffling and split seed
   double validation_fraction = 0.2;      // samples held out as whole sessions, [0, 0.9]
+  bool allow_no_validation = false;      // accept validation_fraction 0 (no held-out samples)
   int batch_size = 64;                   // samples per Adam step, [1, 100000]
 };
 

@@ -141,13 +141,18 @@ TEST(BatchPlanTest, TrainStepReadsBackWithDefaults) {
   EXPECT_EQ(plan.train.patience, 30);
   EXPECT_EQ(plan.train.seed, 1u);
   EXPECT_DOUBLE_EQ(plan.train.validation_fraction, 0.5);
+  EXPECT_FALSE(plan.train.allow_no_validation);
   EXPECT_EQ(plan.SessionIndex("c"), 2u);
   EXPECT_THROW(plan.SessionIndex("d"), NotFound);
   const BatchPlan back = ParseBatchPlan(plan.ToJson(), "/data/plan.json");
   EXPECT_EQ(back.ToJson(), plan.ToJson());
   EXPECT_EQ(plan.ToJson()["version"], 2);
-  // Without "sessions" the network trains on every session.
   nlohmann::json json = TrainPlan();
+  json["train"]["allow_no_validation"] = true;
+  json["train"]["validation_fraction"] = 0.0;
+  EXPECT_TRUE(ParseBatchPlan(json, "/data/plan.json").train.allow_no_validation);
+  // Without "sessions" the network trains on every session.
+  json = TrainPlan();
   json["train"].erase("sessions");
   EXPECT_EQ(ParseBatchPlan(json, "/data/plan.json").train.sessions,
             (std::vector<std::string>{"a", "b", "c"}));
