@@ -5,7 +5,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "calib/plate_crossing.h"
+#include "calib/view_consensus.h"
 #include "calib/view_graph.h"
 #include "core/error.h"
 #include "core/logging.h"
@@ -133,6 +137,18 @@ void CheckData(const CalibrationData& data) {
   }
 }
 
+// The median residual length over every observation (inliers or not): the figure by which
+// two solutions of the same observations are compared.
+double MedianResidual(const BundleResult& result) {
+  std::vector<double> norms;
+  for (const Eigen::Vector2d& residual : result.residuals_px) {
+    norms.push_back(std::isfinite(residual.x()) ? residual.norm() : 1e9);
+  }
+  if (norms.empty()) return 0.0;
+  std::nth_element(norms.begin(), norms.begin() + norms.size() / 2, norms.end());
+  return norms[norms.size() / 2];
+}
+
 }  // namespace
 
 void CalibrateOptions::Check() const {
@@ -141,6 +157,7 @@ void CalibrateOptions::Check() const {
   check.GreaterEqual("world_frame_index", world_frame_index, 0);
   check.InRange("init_fix_k3", init_fix_k3, 0, 1);
   check.GreaterEqual("init_max_views", init_max_views, 3);
+  check.GreaterEqual("consensus_rounds", consensus_rounds, 0);
 }
 
 CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptions& options,
@@ -210,6 +227,25 @@ CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptio
     }
   }
   result.bundle = RunBundleAdjustment(input, options.bundle);
+  if (options.consensus_rounds > 0) {
+    // A second start from the consensus re-selection of the chained poses
+    // (calib/view_consensus.h); the solution with the smaller median residual over all
+    // observations is kept (each start alone lands in a wrong minimum on some data sets).
+    BundleInput consensus_input = input;
+    const ConsensusSummary consensus =
+        RefineByConsensus(data, edges, options.consensus_rounds, &consensus_input);
+    BundleResult second = RunBundleAdjustment(consensus_input, options.bundle);
+    const double first_median = MedianResidual(result.bundle);
+    const double second_median = MedianResidual(second);
+    FOOTSCAN_LOG_INFO("calib", "view consensus: median view error {:.2f} -> {:.2f} px ({} "
+                               "replaced); median residual {:.4f} px (chained start) vs {:.4f} px",
+                      consensus.initial_median_px, consensus.final_median_px,
+                      consensus.num_changed, first_median, second_median);
+    if (second_median < first_median) {
+      result.bundle = std::move(second);
+      input = std::move(consensus_input);
+    }
+  }
   if (progress) progress->Advance();
   result.rig.cameras = result.bundle.cameras;
   result.rig.plate = result.bundle.plate;

@@ -1,7 +1,10 @@
 // Multi-camera calibration from board detections: per-camera intrinsics initialisation
 // (Zhang's method, cv::calibrateCamera on each camera's own views), extrinsics and board poses
 // initialised over the co-visibility graph (calib/view_graph.h), then one bundle adjustment
-// over everything including the glass plate (calib/bundle.h).
+// over everything including the glass plate (calib/bundle.h). The adjustment is run from two
+// starts, the chained view graph and its consensus re-selection (calib/view_consensus.h), and
+// the solution with the smaller median residual is kept: on 48-pose sessions either start
+// alone lands in a wrong minimum on some data (centres millimetres off, docs/calibration.md).
 //
 // World frame (ARCHITECTURE.md): the frame `world_frame_index` shows the double-sided board
 // lying on the glass, centred on the marks: its pose is held at
@@ -53,6 +56,7 @@ struct CalibrateOptions {
   bool use_given_intrinsics = true;  // start from the cameras' intrinsics when fx > 0
   int init_fix_k3 = 1;               // 1: hold k3 = 0 in the initial calibrateCamera
   int init_max_views = 30;           // views per camera for the initial calibrateCamera, >= 3
+  int consensus_rounds = 3;  // > 0: also solve from the consensus start (view_consensus.h), >= 0
 
   void Check() const;
 };
