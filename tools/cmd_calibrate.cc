@@ -10,6 +10,8 @@
 //       calibrates cameras from plain image folders (each SRC is one camera: a directory or a
 //       pattern like DIR/left*.jpg; images of one frame share the part matched by '*'); the
 //       first camera is the world. Prints the summary (JSON with --json).
+//       With --truth DIR (a simulated session's truth folder), also reports the detector's
+//       error against the true projections per camera and the rig's errors against the truth.
 //   footscan eval calib RIG --truth TRUTH     errors of RIG against a known rig.
 // The rig file is written atomically only after the calibration succeeded.
 #include <CLI/CLI.hpp>
@@ -28,10 +30,12 @@
 #include "calib/calib_report_folder.h"
 #include "calib/calibrate_images.h"
 #include "calib/calibrate_session.h"
+#include "calib/detection_truth.h"
 #include "calib/rig_io.h"
 #include "capture/session_reader.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "sim/ground_truth.h"
 #include "tools/command_registry.h"
 
 namespace footscan {
@@ -47,6 +51,7 @@ struct CalibrateArguments {
   std::string name = "calibrated";
   std::string report;  // report folder; empty: <output stem>_report beside the output
   int world_frame = 0;  // frameset of the board lying on the glass on the marks
+  std::string truth;    // simulated session's truth folder (detector and rig errors), or empty
 };
 
 // The session's own board file (written by `footscan sim record`, or put there by the
@@ -144,12 +149,42 @@ void RunCalibrateImages(const CalibrateArguments& args, const GlobalOptions& glo
   }
 }
 
+// The detector's errors against the truth of a simulated session and the rig's errors against
+// the true rig, as JSON ("detector_truth", "rig_errors") or text.
+struct TruthComparison {
+  DetectionTruthReport detector;
+  RigCalibrationError rig;
+};
+
+// Read before anything is detected or written: a wrong folder fails early.
+GroundTruth ReadCalibrationTruth(const std::filesystem::path& dir) {
+  GroundTruth truth = ReadGroundTruth(dir);
+  if (!truth.calibration) {
+    throw InvalidArgument(fmt::format("footscan calibrate --truth {}: not the truth of a "
+                                      "calibration session (kind \"{}\")", dir.string(), truth.kind));
+  }
+  return truth;
+}
+
+TruthComparison CompareWithTruth(const GroundTruth& truth, const CalibrationData& data,
+                                 const Rig& calibrated) {
+  std::vector<std::optional<Rigid3d>> poses(static_cast<size_t>(data.num_frames));
+  for (const CalibBoardPose& pose : truth.calibration->poses) {
+    if (pose.frameset >= 0 && pose.frameset < data.num_frames) {
+      poses[static_cast<size_t>(pose.frameset)] = pose.world_from_board;
+    }
+  }
+  return {CompareDetectionsWithTruth(data, truth.rig, poses), CompareRigs(calibrated, truth.rig)};
+}
+
 void RunCalibrateSession(const CalibrateArguments& args, const GlobalOptions& global) {
   const BoardDefinition board = LoadChosenBoard(args);
   const auto mode = global.quiet || global.json ? ProgressReporter::Mode::kNever
                                                 : ProgressReporter::Mode::kAuto;
   std::optional<std::filesystem::path> prior;
   if (!args.rig_prior.empty()) prior = args.rig_prior;
+  std::optional<GroundTruth> known_truth;
+  if (!args.truth.empty()) known_truth = ReadCalibrationTruth(args.truth);
   const size_t num_framesets = [&] {
     Expected<SessionReader> reader = SessionReader::Open(args.session);
     if (!reader) throw NotFound(fmt::format("{}: {}", args.session, reader.status().ToString()));
@@ -177,8 +212,14 @@ void RunCalibrateSession(const CalibrateArguments& args, const GlobalOptions& gl
   result.rig.name = args.name;
   if (detections.prior) result.rig.trigger = detections.prior->trigger;
   const std::filesystem::path report = WriteOutputs(args, result);
+  std::optional<TruthComparison> truth;
+  if (known_truth) truth = CompareWithTruth(*known_truth, detections.data, ReadRigFile(args.output));
   if (global.json) {
     nlohmann::json json = CalibrationSummaryJson(result);
+    if (truth) {
+      json["detector_truth"] = DetectionTruthJson(truth->detector);
+      json["rig_errors"] = RigCalibrationErrorJson(truth->rig);
+    }
     json["session"] = args.session;
     json["rig_prior"] = detections.prior_source;
     json["output"] = args.output;
@@ -196,6 +237,7 @@ void RunCalibrateSession(const CalibrateArguments& args, const GlobalOptions& gl
               << detections.num_dropped << " dropped; " << detections.num_cached_framesets
               << " framesets from the detection cache), wrote " << args.output << ", report in "
               << report.string() << "\n";
+    if (truth) std::cout << DetectionTruthText(truth->detector) << RigCalibrationErrorText(truth->rig);
   }
 }
 
@@ -226,6 +268,10 @@ void SetupCalibrate(CLI::App& app, const GlobalOptions& global) {
   calibrate->add_option("--report", args->report,
                         "Report folder (pictures, report.md, report.html, OpenCV/COLMAP exports); "
                         "default: <output stem>_report beside the output");
+  calibrate->add_option("--truth", args->truth,
+                        "Truth folder of a simulated session (SESSION/truth): also report the "
+                        "detector's error against the true projections and the rig's errors")
+      ->excludes(images);
   calibrate->callback([args, &global] {
     if (args->session.empty() && args->images.empty()) {
       throw InvalidArgument("footscan calibrate: give a SESSION folder or --images SRC...");

@@ -160,6 +160,24 @@ TEST(CmdCalibrateTest, SessionWithoutBoardLeavesNoRigFile) {
   EXPECT_EQ(entries, 2);
 }
 
+// --truth must be the truth folder of a simulated calibration session; anything else fails
+// before detection, naming the folder, and writes nothing.
+TEST(CmdCalibrateTest, TruthThatIsNotACalibrationTruthFailsAndWritesNothing) {
+  const std::filesystem::path folder = TempFolder("bad_truth");
+  const BoardDefinition board = testing::SessionTestBoard();
+  SaveBoardFile(folder / "board.json", {board});
+  testing::WriteBoardSession(folder / "session", testing::SessionTestRig(), board,
+                             testing::SessionTestPoses(board, 4, 3));
+  std::string out;
+  EXPECT_EQ(RunCommand({"--quiet", "calibrate", (folder / "session").string(), "--board",
+                        (folder / "board.json").string(), "-o", (folder / "rig.json").string(),
+                        "--truth", (folder / "no-such-truth").string()},
+                       &out),
+            1);
+  EXPECT_FALSE(std::filesystem::exists(folder / "rig.json"));
+  EXPECT_FALSE(std::filesystem::exists(folder / "rig_report"));
+}
+
 TEST(CmdCalibrateTest, NeedsASessionOrImages) {
   const std::filesystem::path folder = TempFolder("usage");
   const std::filesystem::path board = WriteBoard(folder, 10, 7);
