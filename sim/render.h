@@ -7,8 +7,9 @@
 // both plate surfaces (calib/refractive_camera.h). Surfaces are Lambertian, lit by ambient
 // light and by speckle projectors with shadows; their mean radiance times the sensor gain is
 // the pixel's signal, which the sensor model turns into DN (sensor.h). Ground truth comes from
-// one extra ray through each pixel centre. Pixels are rendered in parallel (core/parallel.h);
-// the primary rays go through Embree in 16-ray packets.
+// one extra ray through each pixel centre. Cameras and their rows are rendered in parallel
+// (core/parallel.h, nested loops); the primary rays go through Embree in 16-ray packets, and
+// each packet's shadow rays towards a projector in one more (docs/simulation-render-perf.md).
 //
 //   const Rig rig = MakeExampleLabRig();
 //   Scene scene = ...;  // meshes, projectors
