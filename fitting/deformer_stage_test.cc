@@ -92,11 +92,13 @@ Case* DeformerStageTest::c_ = nullptr;
 PreparedScan* DeformerStageTest::scan_ = nullptr;
 FrameFit* DeformerStageTest::linear_ = nullptr;
 
-// A network that puffs every vertex 4 mm outwards along +z of the rest frame: the refit
-// cannot explain the scan as well, so the linear fit is kept, bit for bit, and flagged.
+// A network that inflates the rest foot by 6 % about its centroid (up to about 8 mm, no rigid
+// motion can undo it with the shape fixed): the refit cannot explain the scan as well, so the
+// linear fit is kept, bit for bit, and flagged.
 TEST_F(DeformerStageTest, AWrongNetworkIsRejectedAndTheLinearFitKept) {
-  VertexMatrix field = VertexMatrix::Zero(c_->model->num_vertices(), 3);
-  field.col(2).setConstant(0.004);
+  const VertexMatrix& rest = c_->model->v_template;
+  const Eigen::RowVector3d centroid = rest.colwise().mean();
+  const VertexMatrix field = 0.06 * (rest.rowwise() - centroid);
   const FootFitter fitter(c_->model, AllShapes(), {ConstantNetwork(*c_->model, field), false});
   const FrameFit fit = fitter.FitDeformer(*scan_, *linear_);
   std::cout << "robust scan residual: linear " << fit.linear_data_residual_m * 1e3
