@@ -1,10 +1,12 @@
 // End to end on the simulated lab rig (issue 8): a short rocking sequence (heel, mid-stance,
 // forefoot) rendered with the simulator, written as a recorded session, reconstructed frame by
 // frame (recon/reconstruct_session.h) and evaluated against the truth (sim/recon_eval.h).
-// Asserts the issue's targets (accuracy median <= 0.3 mm, 95th percentile <= 1.0 mm;
-// completeness >= 95 % overall, >= 90 % on the sole; the sole within 0.2 mm of z = 0 where it
-// touches the glass), that ignoring refraction puts the sole off by millimetres, resumability,
-// per-frame failures and the CLI round trip.
+// The subject has its closed shank (sim/subjects.h), so the truth and the render agree on the
+// surface there is. Asserts the issue's targets (accuracy median <= 0.3 mm, 95th percentile
+// <= 1.0 mm; completeness >= 95 % overall, >= 90 % on the sole; the sole within 0.2 mm of z = 0
+// where it touches the glass; those not met yet at their measured level), that ignoring
+// refraction puts the sole off by millimetres, resumability, per-frame failures and the CLI
+// round trip.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -53,7 +55,12 @@ struct RenderedSequence {
 };
 
 RenderedSequence RenderRocking() {
-  const RigLayout layout = MakeRigLayout();
+  // The lab rig with four projectors above, one between each two pods: the layout's default two
+  // (over the toes and the heel) light the side walls edge-on, and the lower side walls then
+  // carry no speckle and no depth (completeness 92.9 % instead of 99.0 %; docs/reconstruction.md).
+  RigLayoutOptions layout_options;
+  layout_options.above_projectors = 4;
+  const RigLayout layout = MakeRigLayout(layout_options);
   const Subject subject = MakeSubject(SubjectOptions{});
   MotionOptions motion_options;
   motion_options.type = MotionType::kRocking;
@@ -182,13 +189,14 @@ class ReconSimTest : public ::testing::Test {
 fs::path ReconSimTest::dir_;
 RenderedSequence* ReconSimTest::sequence_ = nullptr;
 
-// Issue 8's targets on the rocking sequence. Median accuracy and sole completeness are met and
-// asserted at the target. Three are not met yet (issue 8 stays open; docs/reconstruction.md):
-// p95 accuracy (target 1.0 mm, measured 2.45 mm: the leg at the top of the scan volume),
-// completeness (target 95 %, measured 92.3 %: gaps between pods), contact height p95 (target
-// 0.2 mm, measured 0.41 mm), and watertightness (3 open loops per frame: the leg cut and side
-// gaps). Those are asserted at the measured level plus a margin, so a regression fails here;
-// each bound moves to the target when the stage reaches it.
+// Issue 8's targets on the rocking sequence, the foot measured below its leg cut (the subject
+// has a closed shank above it, sim/subjects.h; sim/recon_eval.h). Median and p95 accuracy,
+// completeness overall and on the sole are met and asserted at the target. Not met yet (issue 8
+// stays open; docs/reconstruction.md, 13 December 2026): contact height p95 (target 0.2 mm,
+// measured 0.42 mm) and watertightness (1 open loop per frame: the scan's top at the scan
+// volume's edge, on the shank, as the top cap is off by default). Those are asserted at the
+// measured level plus a margin, so a regression fails here; each bound moves to the target
+// when the stage reaches it.
 TEST_F(ReconSimTest, RockingSequenceAccuracy) {
   const ResumedRun& run = Resumed();
   ASSERT_EQ(run.second.num_ok, 3u) << run.second.BriefReport();
@@ -196,15 +204,30 @@ TEST_F(ReconSimTest, RockingSequenceAccuracy) {
   ASSERT_EQ(eval.frames.size(), 3u);
   std::cout << eval.Report();
   const ReconEvalStats& all = eval.overall;
-  EXPECT_LE(all.accuracy_median_mm, 0.3);     // target
-  EXPECT_GE(all.completeness_sole, 0.90);     // target
-  EXPECT_LE(all.accuracy_p95_mm, 2.8);        // measured 2.45 (target 1.0)
-  EXPECT_GE(all.completeness, 0.91);          // measured 0.923 (target 0.95)
+  EXPECT_LE(all.accuracy_median_mm, 0.3);     // target (measured 0.087)
+  EXPECT_LE(all.accuracy_p95_mm, 1.0);        // target (measured 0.61)
+  EXPECT_GE(all.completeness, 0.95);          // target (measured 0.990)
+  EXPECT_GE(all.completeness_sole, 0.90);     // target (measured 0.9993)
   EXPECT_GT(all.num_contact_vertices, 100u);
-  EXPECT_LE(all.contact_height_p95_mm, 0.5);  // measured 0.41 (target 0.2)
+  EXPECT_LE(all.contact_height_p95_mm, 0.5);  // measured 0.42 (target 0.2)
+  // The foot is measured below its leg cut (z 98-105 mm in these frames).
+  for (const FrameEval& frame : eval.frames) {
+    EXPECT_GT(frame.max_height_m, 0.09);
+    EXPECT_LT(frame.max_height_m, 0.12);
+  }
+  // With the shank closed the cameras no longer look into the foot's open top: the 50-100 mm
+  // band, where the inside views were (p95 3.4 mm without the shank), is accurate now.
+  bool found_band = false;
+  for (const HeightBandStats& band : all.height_bands) {
+    if (band.z_min_mm != 50.0) continue;
+    found_band = true;
+    EXPECT_LE(band.accuracy_p95_mm, 0.8);  // measured 0.49
+    EXPECT_GE(band.completeness, 0.97);    // measured 0.998
+  }
+  EXPECT_TRUE(found_band);
   for (const ReconFrameRecord& record : run.second.records) {
     const TriMesh mesh = ReadMesh(dir_ / "out" / "frames" / record.mesh_file);
-    EXPECT_LE(CountBoundaryLoops(mesh), 6u) << record.frameset;  // measured 3 (target 0)
+    EXPECT_LE(CountBoundaryLoops(mesh), 2u) << record.frameset;  // measured 1 (target 0)
     EXPECT_EQ(record.summary.num_pods, 6u);
     EXPECT_EQ(record.summary.num_pods_with_depth, 6u);
   }
