@@ -86,7 +86,8 @@ std::string FileBytes(const fs::path& path) {
   return bytes.str();
 }
 
-// A 2-frameset rocking session of the lab rig at low resolution, rendered once.
+// A 2-frameset rocking session of the 12-camera lab rig at 480 x 384 px (the batch tests' scene),
+// rendered once per build tree.
 fs::path TinySession() {
   const fs::path dir = fs::path(FOOTSCAN_BINARY_DIR) / "testdata" / "reconstruct_determinism_test";
   const fs::path session = dir / "session";
@@ -95,7 +96,7 @@ fs::path TinySession() {
   fs::create_directories(dir);
   const nlohmann::json scene = nlohmann::json::parse(R"({
     "format": "footscan-sim-scene", "version": 1, "kind": "foot", "name": "determinism",
-    "rig": {"width": 320, "height": 256},
+    "rig": {"width": 480, "height": 384},
     "render": {"samples_per_axis": 1, "noise": true, "seed": 3},
     "subject": {"side": "right", "seed": 2, "num_betas": 8},
     "motion": {"type": "rocking", "seed": 2, "start_s": 0.25, "frames": 2}
@@ -104,12 +105,16 @@ fs::path TinySession() {
   return session;
 }
 
+// Below the ~85,000 faces the frames mesh to, so that every frame is decimated; also faster.
+constexpr size_t kSessionTargetFaces = 20000;
+
 SessionReconSummary Reconstruct(const fs::path& session, const fs::path& out,
                                 const std::string& frames) {
   fs::remove_all(out);
   SessionReconOptions options;
   options.frames = ParseFrameRange(frames);
   options.frames_in_flight = 1;
+  options.recon.fusion.cleanup.target_faces = kSessionTargetFaces;
   options.progress = ProgressReporter::Mode::kNever;
   return ReconstructSession(session, ReadRigFile(session / "truth" / "rig.json"), out, options);
 }
@@ -130,7 +135,9 @@ TEST(ReconstructDeterminism, SessionFrameIsTheSameWhateverRanBeforeIt) {
   const std::string mesh = both.records[1].mesh_file;
   ASSERT_EQ(mesh, second.records[0].mesh_file);
   const std::string bytes = FileBytes(root / "frames-0-2" / "frames" / mesh);
-  EXPECT_GT(bytes.size(), 10000u);
+  // Decimation ran (it stops at the target, a face or two below it at a boundary).
+  EXPECT_LE(both.records[1].summary.num_faces, kSessionTargetFaces);
+  EXPECT_GE(both.records[1].summary.num_faces, kSessionTargetFaces - 2);
   EXPECT_TRUE(bytes == FileBytes(root / "frames-1-2" / "frames" / mesh))
       << "frameset 1 after frameset 0 differs from frameset 1 alone";
   EXPECT_TRUE(bytes == FileBytes(root / "frames-1-2-t1" / "frames" / mesh))
