@@ -18,6 +18,7 @@ void ContactLabelOptions::Check() const {
   check.GreaterEqual("min_island_vertices", min_island_vertices, 1);
   check.Greater("transfer_radius_m", transfer_radius_m, 0.0);
   check.Greater("transfer_max_height_m", transfer_max_height_m, 0.0);
+  check.GreaterEqual("penetration_contact_m", penetration_contact_m, 0.0);
 }
 
 namespace {
@@ -100,7 +101,12 @@ std::vector<uint8_t> TransferContact(const VertexMatrix& model_vertices,
   const PointKdTree tree(contact_points);
   const double radius2 = options.transfer_radius_m * options.transfer_radius_m;
   for (int v = 0; v < model_vertices.rows(); ++v) {
-    if (model_vertices(v, 2) - options.glass_z_m > options.transfer_max_height_m) continue;
+    const double height = model_vertices(v, 2) - options.glass_z_m;
+    if (height > options.transfer_max_height_m) continue;
+    if (height <= -options.penetration_contact_m) {
+      labels[v] = 1;
+      continue;
+    }
     double d2 = 0.0;
     tree.Nearest(Eigen::Vector3d(model_vertices(v, 0), model_vertices(v, 1), 0.0), &d2);
     labels[v] = d2 <= radius2;

@@ -4,7 +4,8 @@
 //     put noise on both sides) and its normal faces the glass (n_z <= -cos(max_normal_angle));
 //     connected islands of contact vertices smaller than `min_island_vertices` are dropped.
 //  2. On the fitted model: model vertex v is in contact when a scan contact vertex lies within
-//     `transfer_radius_m` of it horizontally and it is within `transfer_max_height_m` of the glass. This is
+//     `transfer_radius_m` of it horizontally and it is within `transfer_max_height_m` of the glass,
+//     or when it is `penetration_contact_m` or more below the glass. This is
 //     the contact vector c (one label per model vertex, 266 for SUPR-Foot) that conditions the
 //     deformation network (paper eq. 6).
 #pragma once
@@ -26,6 +27,10 @@ struct ContactLabelOptions {
   // Model vertex at most this above the glass, metres, > 0 (the linear model's contact
   // vertices sink below the glass where the real sole is pressed flat).
   double transfer_max_height_m = 0.0005;
+  // Model vertex at least this far below the glass, metres, >= 0: in contact without scan
+  // contact nearby (the linear model penetrates there, the simulator's truth rule; curled toes'
+  // coarse tips do while their smooth surface stays above the glass).
+  double penetration_contact_m = 0.0002;
 
   void Check() const;  // throws InvalidArgument naming the field
 };
