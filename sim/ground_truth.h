@@ -15,8 +15,8 @@
 // Version 2 adds "kind" ("foot", or "calibration": no subject, no foot framesets, and
 // "calibration": "calibration.json" with the true board poses and full-board sightings, the
 // boards in a board file "boards.json"), and the optional per-camera foreground masks.
-// Version 1 files read as kind "foot" without masks; version 3 adds the shank (versions 1 and 2
-// read without one: their renders had none either).
+// Version 1 files read as kind "foot" without masks; version 3 adds the optional shank (files
+// of versions 1 and 2 have none: their renders had none either).
 #pragma once
 
 #include <filesystem>

@@ -229,7 +229,7 @@ TEST(SimRecord, TruthVersion1StillReads) {
   const std::filesystem::path dir = TempDir("v1");
   WriteGroundTruth(dir, truth);
   nlohmann::json index = ReadJsonFile(dir / "truth.json");
-  EXPECT_EQ(index["version"], 2);
+  EXPECT_EQ(index["version"], kTruthFormatVersion);  // 3: with the shank
   index["version"] = 1;
   index.erase("kind");
   WriteJsonFileAtomic(dir / "truth.json", index);
