@@ -20,6 +20,7 @@ void FitOptions::Check() const {
   check.GreaterEqual("max_solver_iterations", max_solver_iterations, 1);
   check.GreaterEqual("max_scan_points", max_scan_points, 10);
   check.GreaterEqual("max_model_points", max_model_points, 0);
+  check.Greater("scan_top_m", scan_top_m, 0.0);
   check.Greater("data_sigma_m", data_sigma_m, 0.0);
   check.Greater("robust_scale_m", robust_scale_m, 0.0);
   check.Greater("max_correspondence_m", max_correspondence_m, 0.0);

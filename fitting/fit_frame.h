@@ -52,6 +52,9 @@ struct FitOptions {
   int max_outer_iterations = 8;    // correspondence updates, >= 1
   int max_solver_iterations = 8;   // Ceres iterations per update, >= 1
   int max_scan_points = 1500;      // scan -> model rows (a fixed subsample), >= 10
+  double scan_top_m = 0.11;         // scan vertices above this world height are the leg, which
+                                   // the foot model (cut at the ankle, ~0.10 m) does not
+                                   // describe: they are dropped, metres, > 0 (inf: keep all)
   int max_model_points = 800;      // model -> scan rows (surface vertices), >= 0
   double data_sigma_m = 0.001;     // data residual unit, metres, > 0
   double robust_scale_m = 0.004;   // Cauchy scale c, metres, > 0

@@ -43,6 +43,44 @@ void AxisExtent(const VertexMatrix& v, const Eigen::Vector2d& axis, double max_z
   *across = count > 0 ? sum / count : 0.0;
 }
 
+// The scan below `top_m` (world z): the faces with all three vertices below it, and their
+// vertices, renumbered. A reconstruction includes the leg up to the scan volume's top; the foot
+// model ends at its leg cut, so what is above is not data for it.
+void CropScanTop(const VertexMatrix& vertices, const FaceMatrix& faces, double top_m,
+                 VertexMatrix* out_vertices, FaceMatrix* out_faces) {
+  if (!(vertices.col(2).maxCoeff() > top_m)) {
+    *out_vertices = vertices;
+    *out_faces = faces;
+    return;
+  }
+  std::vector<int> index(static_cast<size_t>(vertices.rows()), -1);
+  int kept = 0;
+  for (int v = 0; v < vertices.rows(); ++v) {
+    if (vertices(v, 2) <= top_m) index[static_cast<size_t>(v)] = kept++;
+  }
+  out_vertices->resize(kept, 3);
+  for (int v = 0; v < vertices.rows(); ++v) {
+    const int k = index[static_cast<size_t>(v)];
+    if (k >= 0) out_vertices->row(k) = vertices.row(v);
+  }
+  std::vector<Eigen::Vector3i> kept_faces;
+  kept_faces.reserve(static_cast<size_t>(faces.rows()));
+  for (int f = 0; f < faces.rows(); ++f) {
+    Eigen::Vector3i face;
+    bool inside = true;
+    for (int k = 0; k < 3; ++k) {
+      const int v = faces(f, k);
+      inside = inside && v >= 0 && v < vertices.rows() && index[static_cast<size_t>(v)] >= 0;
+      face[k] = inside ? index[static_cast<size_t>(v)] : -1;
+    }
+    if (inside) kept_faces.push_back(face);
+  }
+  out_faces->resize(static_cast<int>(kept_faces.size()), 3);
+  for (size_t f = 0; f < kept_faces.size(); ++f) {
+    out_faces->row(static_cast<int>(f)) = kept_faces[f].transpose();
+  }
+}
+
 }  // namespace
 
 PreparedScan PrepareScan(const VertexMatrix& vertices, const FaceMatrix& faces,
@@ -55,12 +93,15 @@ PreparedScan PrepareScan(const VertexMatrix& vertices, const FaceMatrix& faces,
   }
   if (!vertices.allFinite()) throw InvalidArgument("the scan has non-finite vertex coordinates");
   PreparedScan scan;
-  scan.vertices = vertices;
-  scan.faces = faces;
-  scan.normals = VertexNormals(vertices, faces);
-  scan.tree = std::make_shared<PointKdTree>(vertices);
-  scan.contact = LabelScanContact(vertices, faces, options.contact);
-  scan.max_z_m = vertices.col(2).maxCoeff();
+  CropScanTop(vertices, faces, options.scan_top_m, &scan.vertices, &scan.faces);
+  if (scan.faces.rows() == 0) {
+    throw InvalidArgument("the scan has no faces below the leg cut (FitOptions::scan_top_m = " +
+                          std::to_string(options.scan_top_m) + " m)");
+  }
+  scan.normals = VertexNormals(scan.vertices, scan.faces);
+  scan.tree = std::make_shared<PointKdTree>(scan.vertices);
+  scan.contact = LabelScanContact(scan.vertices, scan.faces, options.contact);
+  scan.max_z_m = scan.vertices.col(2).maxCoeff();
   // A fixed, evenly strided subsample of the vertices that have a normal.
   std::vector<int> usable;
   for (int v = 0; v < vertices.rows(); ++v) {

@@ -75,6 +75,50 @@ TEST(FitFrame, LeftFootWithinTargets) {
   ExpectWithinTargets(MakeCase(FootSide::kLeft, 5, MotionType::kRocking, 1.3), FootSide::kLeft);
 }
 
+// A reconstruction sees the leg too, up to the scan volume's top: a closed tube standing on the
+// scan's top (the shank of the simulator) up to 0.25 m is cut off at FitOptions::scan_top_m
+// and the fit is as good as without it.
+TEST(FitFrame, LegAboveTheAnkleCutIsNotFitted) {
+  Case c = MakeCase(FootSide::kRight, 3, MotionType::kRocking, 0.4);
+  VertexMatrix& v = c.data.scan.vertices;
+  FaceMatrix& f = c.data.scan.faces;
+  const double top = v.col(2).maxCoeff();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  int count = 0;
+  for (int i = 0; i < v.rows(); ++i) {
+    if (v(i, 2) > top - 0.01) {
+      centre += v.row(i).transpose();
+      ++count;
+    }
+  }
+  centre /= count;
+  constexpr int kRing = 24, kRings = 16;
+  const int base = static_cast<int>(v.rows());
+  v.conservativeResize(base + kRing * kRings, 3);
+  for (int r = 0; r < kRings; ++r) {
+    for (int k = 0; k < kRing; ++k) {
+      const double a = 2 * M_PI * k / kRing;
+      v.row(base + r * kRing + k) << centre.x() + 0.035 * std::cos(a),
+          centre.y() + 0.03 * std::sin(a), top + (0.25 - top) * r / (kRings - 1);
+    }
+  }
+  const int faces_before = static_cast<int>(f.rows());
+  f.conservativeResize(faces_before + 2 * kRing * (kRings - 1), 3);
+  int row = faces_before;
+  for (int r = 0; r + 1 < kRings; ++r) {
+    for (int k = 0; k < kRing; ++k) {
+      const int a = base + r * kRing + k, b = base + r * kRing + (k + 1) % kRing;
+      f.row(row++) << a, b, b + kRing;
+      f.row(row++) << a, b + kRing, a + kRing;
+    }
+  }
+  const FootFitter fitter(c.model, AllShapes());
+  const PreparedScan scan = PrepareScan(v, f, fitter.options());
+  EXPECT_LE(scan.max_z_m, fitter.options().scan_top_m);
+  EXPECT_LT(scan.vertices.rows(), v.rows());
+  ExpectWithinTargets(c, FootSide::kRight);
+}
+
 // The whole load on the forefoot bulges the ball by more than the linear model can follow
 // (measured: ball width -1.9 mm, contact IoU 0.81; the deformation network's job): only the
 // surface target is held here.

@@ -29,6 +29,7 @@ struct FitArgs {
   std::string session, recon, output, model, side = "auto";
   int num_betas = -1;  // all of the model's: the loaded heel's width needs them
   int shape_frames = 4;
+  double scan_top_mm = FitOptions{}.scan_top_m * 1e3;
   bool restart = false;
   std::string deformer, heatmaps;
   int heatmap_frames = 6;
@@ -88,6 +89,8 @@ void RunFit(const FitArgs& args, const GlobalOptions& global) {
   options.first_frame.num_betas = args.num_betas;
   options.tracking.num_betas = args.num_betas;
   options.shape_frames = args.shape_frames;
+  options.first_frame.scan_top_m = args.scan_top_mm * 1e-3;
+  options.tracking.scan_top_m = args.scan_top_mm * 1e-3;
   options.resume = !args.restart;
   options.progress = !global.quiet;
   const auto model = LoadRightFootModel(args.model);
@@ -131,6 +134,9 @@ void SetupFit(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(-1, 300));
   fit->add_option("--shape-frames", args->shape_frames, "Frames of the shape estimate")
       ->check(CLI::Range(1, 1000));
+  fit->add_option("--scan-top-mm", args->scan_top_mm,
+                  "Scan vertices above this height are the leg and are not fitted (mm)")
+      ->capture_default_str();
   fit->add_flag("--restart", args->restart, "Fit every frame again (no resume)");
   fit->add_option("--deformer", args->deformer,
                   "Deformation network .npz (footscan train-deformer): adds the deformer stage");
