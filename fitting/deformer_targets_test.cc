@@ -110,7 +110,7 @@ TEST(DeformerTargets, DatasetFromFitRuns) {
   EXPECT_EQ(dataset.inputs.rows(), 320);
   EXPECT_EQ(dataset.targets.rows(), 3 * 266);
   ASSERT_EQ(dataset.group_names.size(), 1u);
-  EXPECT_EQ(dataset.group_names[0], "fit");
+  EXPECT_EQ(dataset.group_names[0], (dir / "fit").string());  // each run is its own group
   EXPECT_NO_THROW(dataset.Check());
   EXPECT_LT(summary.mean_scan_rms_after_m, summary.mean_scan_rms_before_m);
   EXPECT_GT(summary.max_offset_m, 0.001);   // the pressed heel
