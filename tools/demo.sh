@@ -17,7 +17,9 @@
 # (framesets per subject, default 5), DEMO_SAMPLES (samples per pixel axis, default 2),
 # DEMO_TRAIN_SESSIONS (training sessions per motion of the first subject, default 2),
 # DEMO_TRAIN_FRAMES (framesets per training session, default 6) and DEMO_TRAIN_PERIOD (the
-# training motions' cycle, seconds, default 0.4).
+# training motions' cycle, seconds, default 0.4) and DEMO_ABOVE_PROJECTORS (speckle projectors
+# above the glass in the foot sessions, default 4: one between each two pods, so the side walls
+# carry speckle; the layout's default of 2 lights them edge-on, docs/reconstruction.md).
 set -euo pipefail
 build_dir="${1:-build/release}"
 out="${2:-out/demo}"
@@ -27,6 +29,7 @@ samples="${DEMO_SAMPLES:-2}"
 train_sessions="${DEMO_TRAIN_SESSIONS:-2}"
 train_frames="${DEMO_TRAIN_FRAMES:-6}"
 train_period="${DEMO_TRAIN_PERIOD:-0.4}"
+above_projectors="${DEMO_ABOVE_PROJECTORS:-4}"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 footscan="$build_dir/bin/footscan"
 [[ -x "$footscan" ]] || { echo "demo: $footscan not built (run make build)" >&2; exit 1; }
@@ -99,6 +102,7 @@ foot_scene() {  # foot_scene FILE NAME SIDE MOTION SUBJECT_SEED MOTION_SEED REND
   "version": 1,
   "kind": "foot",
   "name": "demo-$2",
+  "rig": {"above_projectors": $above_projectors},
   "render": {"samples_per_axis": $samples, "noise": true, "seed": $7},
   "subject": {"side": "$3", "seed": $5, "num_betas": 8},
   "motion": {"type": "$4", "seed": $6, "start_s": $8, "frames": $9$period}
