@@ -53,31 +53,35 @@ void CropScanTop(const VertexMatrix& vertices, const FaceMatrix& faces, double t
     *out_faces = faces;
     return;
   }
-  std::vector<int> index(static_cast<size_t>(vertices.rows()), -1);
-  int kept = 0;
-  for (int v = 0; v < vertices.rows(); ++v) {
-    if (vertices(v, 2) <= top_m) index[static_cast<size_t>(v)] = kept++;
-  }
-  out_vertices->resize(kept, 3);
-  for (int v = 0; v < vertices.rows(); ++v) {
-    const int k = index[static_cast<size_t>(v)];
-    if (k >= 0) out_vertices->row(k) = vertices.row(v);
-  }
-  std::vector<Eigen::Vector3i> kept_faces;
-  kept_faces.reserve(static_cast<size_t>(faces.rows()));
+  // Faces with all three vertices below the top; then only the vertices they use (a vertex
+  // without a face has no normal).
+  const int num_vertices = static_cast<int>(vertices.rows());
+  std::vector<int> kept_faces;
+  std::vector<int> index(static_cast<size_t>(num_vertices), -1);
   for (int f = 0; f < faces.rows(); ++f) {
-    Eigen::Vector3i face;
     bool inside = true;
     for (int k = 0; k < 3; ++k) {
       const int v = faces(f, k);
-      inside = inside && v >= 0 && v < vertices.rows() && index[static_cast<size_t>(v)] >= 0;
-      face[k] = inside ? index[static_cast<size_t>(v)] : -1;
+      inside = inside && v >= 0 && v < num_vertices && vertices(v, 2) <= top_m;
     }
-    if (inside) kept_faces.push_back(face);
+    if (!inside) continue;
+    kept_faces.push_back(f);
+    for (int k = 0; k < 3; ++k) index[static_cast<size_t>(faces(f, k))] = 0;
+  }
+  int kept = 0;
+  for (int& i : index) {
+    if (i == 0) i = kept++;
+  }
+  out_vertices->resize(kept, 3);
+  for (int v = 0; v < num_vertices; ++v) {
+    const int k = index[static_cast<size_t>(v)];
+    if (k >= 0) out_vertices->row(k) = vertices.row(v);
   }
   out_faces->resize(static_cast<int>(kept_faces.size()), 3);
-  for (size_t f = 0; f < kept_faces.size(); ++f) {
-    out_faces->row(static_cast<int>(f)) = kept_faces[f].transpose();
+  for (size_t r = 0; r < kept_faces.size(); ++r) {
+    for (int k = 0; k < 3; ++k) {
+      (*out_faces)(static_cast<int>(r), k) = index[static_cast<size_t>(faces(kept_faces[r], k))];
+    }
   }
 }
 
