@@ -17,9 +17,10 @@ endif()
 # separate processes, differ from an uninterrupted local run, while `footscan fit` on the same
 # scans is bit-reproducible (1 and 2 threads, repeated). The reconstructions the batch writes
 # are identical (the recon determinism bug is fixed and tested by
-# recon/reconstruct_determinism_test). Suspected: a task running concurrently in the local
-# executor's process with the shape task (labels or recon of another chunk) changing what it
-# reads. The two comparison tests are disabled, visibly, until it is found;
+# recon/reconstruct_determinism_test). Labelling runs inside the recon tasks, so it does not
+# race the shape task. Suspected: process-wide state left by the reconstruction tasks that run
+# before the shape task in the same process (as OpenMesh's rand() was for decimation). The two
+# comparison tests are disabled, visibly, until it is found;
 # pipeline/batch_train_test and the executors' other checks run.
 if(TEST pipeline/batch_local_test)
   set_tests_properties(pipeline/batch_local_test pipeline/batch_slurm_test PROPERTIES DISABLED TRUE)
