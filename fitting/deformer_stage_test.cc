@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "fitting/deformer_targets.h"
+#include "fitting/deformer_test_util.h"
 #include "fitting/fit_sequence.h"
 #include "fitting/supr_test_models.h"
 #include "sim/fit_eval.h"
@@ -42,28 +43,6 @@ FitOptions AllShapes() {
   FitOptions options;
   options.num_betas = -1;
   return options;
-}
-
-std::shared_ptr<const DeformerNetwork> ConstantNetwork(const SuprModel& model,
-                                                       const VertexMatrix& offsets_m) {
-  DeformerLayout layout;
-  layout.num_joints = model.num_joints();
-  layout.num_vertices = model.num_vertices();
-  DeformerArchitecture architecture;
-  architecture.encoder_widths = {8};
-  architecture.decoder_widths = {8};
-  auto network = std::make_shared<DeformerNetwork>(layout, architecture, 1);
-  for (DeformerLayer& layer : network->layers()) {
-    layer.weight.setZero();
-    layer.bias.setZero();
-  }
-  for (int v = 0; v < offsets_m.rows(); ++v) {
-    for (int c = 0; c < 3; ++c) {
-      network->layers().back().bias[3 * v + c] =
-          static_cast<float>(offsets_m(v, c) / network->output_scale_m());
-    }
-  }
-  return network;
 }
 
 class DeformerStageTest : public ::testing::Test {

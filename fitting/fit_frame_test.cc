@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "core/error.h"
+#include "fitting/deformer_test_util.h"
 #include "fitting/foot_measurements.h"
 #include "fitting/supr_test_models.h"
 #include "sim/fit_eval.h"
@@ -196,30 +197,6 @@ TEST(FitFrame, ModelOfAnotherPartIsRejected) {
   FitOptions bad;
   bad.num_betas = 500;
   EXPECT_THROW(FootFitter(DefaultRightFootModel(), bad), InvalidArgument);
-}
-
-// A network whose output is a fixed offset field (zero weights, the field in the last bias, in
-// millimetres): the deformer stage's inputs and plumbing without training.
-std::shared_ptr<const DeformerNetwork> ConstantNetwork(const SuprModel& model,
-                                                       const VertexMatrix& offsets_m) {
-  DeformerLayout layout;
-  layout.num_joints = model.num_joints();
-  layout.num_vertices = model.num_vertices();
-  DeformerArchitecture architecture;
-  architecture.encoder_widths = {8};
-  architecture.decoder_widths = {8};
-  auto network = std::make_shared<DeformerNetwork>(layout, architecture, 1);
-  for (DeformerLayer& layer : network->layers()) {
-    layer.weight.setZero();
-    layer.bias.setZero();
-  }
-  for (int v = 0; v < offsets_m.rows(); ++v) {
-    for (int c = 0; c < 3; ++c) {
-      network->layers().back().bias[3 * v + c] =
-          static_cast<float>(offsets_m(v, c) / network->output_scale_m());
-    }
-  }
-  return network;
 }
 
 // With a network that predicts nothing the deformer stage reproduces the linear fit; with a
