@@ -108,7 +108,7 @@ PreparedScan PrepareScan(const VertexMatrix& vertices, const FaceMatrix& faces,
   scan.max_z_m = scan.vertices.col(2).maxCoeff();
   // A fixed, evenly strided subsample of the vertices that have a normal.
   std::vector<int> usable;
-  for (int v = 0; v < vertices.rows(); ++v) {
+  for (int v = 0; v < scan.vertices.rows(); ++v) {
     if (scan.normals.row(v).squaredNorm() > 0.5) usable.push_back(v);
   }
   const size_t n = usable.size(), want = static_cast<size_t>(options.max_scan_points);

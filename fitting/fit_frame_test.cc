@@ -117,6 +117,13 @@ TEST(FitFrame, LegAboveTheAnkleCutIsNotFitted) {
   const PreparedScan scan = PrepareScan(v, f, fitter.options());
   EXPECT_LE(scan.max_z_m, fitter.options().scan_top_m);
   EXPECT_LT(scan.vertices.rows(), v.rows());
+  // The sample indexes the cropped scan (it once ran over the uncropped vertex count and read
+  // past the normals, which made fits depend on whatever the heap held).
+  ASSERT_FALSE(scan.sample.empty());
+  for (const int s : scan.sample) {
+    ASSERT_GE(s, 0);
+    ASSERT_LT(s, scan.vertices.rows());
+  }
   ExpectWithinTargets(c, FootSide::kRight);
 }
 
