@@ -9,6 +9,8 @@
 //                            the raw rate measured right before and right after on the same
 //                            disk (2 GiB each); reports written MB/s, raw MB/s, their ratio,
 //                            drops and CPU per frame (whole process).
+//   BM_Recorder12CamerasInlineSync/F  the same with the periodic fdatasync in the writer
+//                            thread (SegmentWriterOptions::background_sync = false).
 // Files go to FOOTSCAN_BENCH_DIR (default: the current folder) and are deleted afterwards.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
@@ -146,7 +148,7 @@ class StampSource : public SimFrameSource {
   }
 };
 
-void BM_Recorder12Cameras(benchmark::State& state) {
+void RunRecorder12Cameras(benchmark::State& state, bool background_sync) {
   const auto dir = BenchDir("recorder");
   const double seconds = BenchSeconds();
   const auto fps = static_cast<double>(state.range(0));
@@ -163,6 +165,7 @@ void BM_Recorder12Cameras(benchmark::State& state) {
     config.trigger_uri = "software:";
     config.trigger.rate_hz = fps;
     config.queue_frames = 48;  // 0.8 s of frames per camera at 60 fps (755 MB in all)
+    config.writer.background_sync = background_sync;
     for (int i = 0; i < kCameras; ++i) {
       SimCameraSpec spec;
       spec.name = "cam" + std::to_string(i);
@@ -214,7 +217,13 @@ void BM_Recorder12Cameras(benchmark::State& state) {
   }
   std::filesystem::remove_all(dir);
 }
+void BM_Recorder12Cameras(benchmark::State& state) { RunRecorder12Cameras(state, true); }
 BENCHMARK(BM_Recorder12Cameras)->Arg(60)->Arg(30)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+
+// The same with the periodic fdatasync inside the writer thread (the writer before
+// 2026-12-13's background sync), to compare the two in one run.
+void BM_Recorder12CamerasInlineSync(benchmark::State& state) { RunRecorder12Cameras(state, false); }
+BENCHMARK(BM_Recorder12CamerasInlineSync)->Arg(60)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
 }  // namespace
 }  // namespace footscan

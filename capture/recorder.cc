@@ -214,7 +214,8 @@ void Recorder::AcquireLoop(Stream& s) {
     if (metadata.bytes_used > s.buffers[*slot].payload_capacity()) {
       s.buffers[*slot] = RecordBuffer(metadata.bytes_used);
     }
-    std::memcpy(s.buffers[*slot].payload(), frame->data(), metadata.bytes_used);
+    // The one copy per frame; its CRC-32C is computed on the way, off the writer thread.
+    s.buffers[*slot].CopyPayload(frame->data(), metadata.bytes_used);
     s.metas[*slot] = RecordMeta{metadata, 0};
     frame->Release();  // the driver's buffer goes back before the disk sees the frame
     {

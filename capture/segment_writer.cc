@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 
 #include "capture/crc32c.h"
 #include "core/logging.h"
@@ -54,6 +55,32 @@ RecordBuffer::RecordBuffer(uint64_t payload_capacity) : payload_capacity_(payloa
   auto* p = static_cast<uint8_t*>(std::aligned_alloc(kRecordAlignment, size));
   if (p == nullptr) throw std::bad_alloc();
   data_.reset(p);
+}
+
+void RecordBuffer::CopyPayload(const void* source, uint64_t size) {
+  if (size > payload_capacity_) {
+    throw std::length_error(fmt::format("RecordBuffer::CopyPayload: {} bytes into a buffer of {}",
+                                        size, payload_capacity_));
+  }
+  // 64 KiB pieces: each is checksummed from the L2 cache right after its copy, instead of a
+  // second pass over the whole frame from memory in the writer thread.
+  constexpr uint64_t kPiece = 64 << 10;
+  uint8_t* out = data_.get() + kRecordHeaderSize;
+  const auto* in = static_cast<const uint8_t*>(source);
+  uint32_t crc = 0;
+  for (uint64_t done = 0; done < size; done += kPiece) {
+    const uint64_t n = std::min(kPiece, size - done);
+    std::memcpy(out + done, in + done, n);
+    crc = Crc32cExtend(crc, out + done, n);
+  }
+  crc_ = crc;
+  crc_size_ = size;
+}
+
+bool RecordBuffer::StoredCrc(uint64_t size, uint32_t* crc) const {
+  if (crc_size_ != size) return false;
+  *crc = crc_;
+  return true;
 }
 
 std::string SegmentFileName(camera_id_t camera_id, uint32_t segment_number) {
@@ -164,6 +191,7 @@ Status SegmentWriter::WriteBatch(std::span<const RecordMeta> records,
                                  std::span<RecordBuffer* const> buffers) {
   if (!failure_.ok()) return failure_;
   if (closed_) return Status(StatusCode::kFailedPrecondition, "segment writer is closed");
+  if (Status s = CheckBackgroundSync(); !s.ok()) return s;
   if (records.size() != buffers.size()) {
     return Status(StatusCode::kInvalidArgument,
                   fmt::format("{} records with {} buffers", records.size(), buffers.size()));
@@ -213,7 +241,10 @@ std::pair<size_t, Status> SegmentWriter::WriteRun(std::span<const RecordMeta> re
     RecordMeta meta = records[i];
     meta.frame.camera_uri.clear();
     RecordBuffer& buffer = *buffers[i];
-    meta.payload_crc32c = Crc32c(buffer.payload(), meta.payload_size());
+    const RecordBuffer& filled = buffer;
+    if (!filled.StoredCrc(meta.payload_size(), &meta.payload_crc32c)) {
+      meta.payload_crc32c = Crc32c(filled.payload(), meta.payload_size());
+    }
     const uint64_t record_size = RecordSizeFor(meta.payload_size());
     if (status = Reserve(offset_ + run_bytes + record_size); !status.ok()) break;
     EncodeRecordHeader(meta, buffer.data());
@@ -267,16 +298,78 @@ void SegmentWriter::Index(const RecordMeta& meta, uint64_t record_size) {
 }
 
 Status SegmentWriter::MaybeSync() {
+  if (Status s = CheckBackgroundSync(); !s.ok()) return s;
   const int64_t now = MonotonicNs();
-  if (static_cast<double>(now - last_sync_ns_) >= options_.sync_interval_s * 1e9) return Sync();
+  if (static_cast<double>(now - last_sync_ns_) < options_.sync_interval_s * 1e9) return Status::Ok();
+  if (!options_.background_sync || options_.sync_interval_s <= 0.0) return Sync();
+  RequestBackgroundSync();
   return Status::Ok();
+}
+
+void SegmentWriter::RequestBackgroundSync() {
+  std::lock_guard<std::mutex> lock(sync_mutex_);
+  if (sync_pending_) return;  // the next batch asks again once this one is done
+  if (!sync_thread_.joinable()) sync_thread_ = std::thread([this] { SyncLoop(); });
+  sync_pending_ = true;
+  sync_fd_ = fd_;
+  sync_frames_ = frames_.size();
+  last_sync_ns_ = MonotonicNs();
+  sync_cv_.notify_all();
+}
+
+// The sync thread: one fdatasync at a time, of the segment and frame count handed over. The
+// file stays open meanwhile: CloseSegment() waits for it first.
+void SegmentWriter::SyncLoop() {
+  std::unique_lock<std::mutex> lock(sync_mutex_);
+  for (;;) {
+    sync_cv_.wait(lock, [&] { return sync_stop_ || sync_pending_; });
+    if (!sync_pending_) return;  // stopped
+    const int fd = sync_fd_;
+    const uint64_t frames = sync_frames_;
+    lock.unlock();
+    const int rc = ::fdatasync(fd);
+    const int err = rc == 0 ? 0 : errno;
+    lock.lock();
+    if (rc != 0) {
+      sync_errno_ = err;
+    } else if (sync_errno_ == 0) {
+      durable_frames_.store(std::max(durable_frames_.load(), frames));
+    }
+    sync_pending_ = false;
+    sync_cv_.notify_all();
+  }
+}
+
+void SegmentWriter::WaitBackgroundSync() {
+  std::unique_lock<std::mutex> lock(sync_mutex_);
+  sync_cv_.wait(lock, [&] { return !sync_pending_; });
+}
+
+Status SegmentWriter::CheckBackgroundSync() {
+  int err = 0;
+  {
+    std::lock_guard<std::mutex> lock(sync_mutex_);
+    err = sync_errno_;
+  }
+  return err == 0 ? Status::Ok() : SyncFailed(err);
+}
+
+Status SegmentWriter::SyncFailed(int err) {
+  if (sync_failed_) return failure_;
+  sync_failed_ = true;
+  // Never retried: after a failed fsync the kernel may have dropped the dirty pages, so the
+  // frames since the last good sync are not known to be on disk.
+  frames_.resize(durable_frames_.load());
+  frames_written_.store(frames_.size());
+  return Fail(ErrnoStatus(err, "fdatasync failed on " + segments_.back().file +
+                                   "; frames since the last sync are not indexed"));
 }
 
 Status SegmentWriter::Append(const RecordMeta& meta, std::span<const uint8_t> payload) {
   if (!scratch_ || scratch_->payload_capacity() < payload.size()) {
     scratch_ = std::make_unique<RecordBuffer>(payload.size());
   }
-  std::memcpy(scratch_->payload(), payload.data(), payload.size());
+  scratch_->CopyPayload(payload.data(), payload.size());
   RecordMeta with_size = meta;
   with_size.frame.bytes_used = payload.size();
   return Write(with_size, *scratch_);
@@ -285,17 +378,10 @@ Status SegmentWriter::Append(const RecordMeta& meta, std::span<const uint8_t> pa
 Status SegmentWriter::Sync() {
   // After a disk-full or write error the records before it are still synced; after a failed
   // sync nothing is.
+  WaitBackgroundSync();
+  (void)CheckBackgroundSync();
   if (sync_failed_ || fd_ < 0) return failure_;
-  if (::fdatasync(fd_) != 0) {
-    sync_failed_ = true;
-    // Never retried: after a failed fsync the kernel may have dropped the dirty pages, so the
-    // frames since the last good sync are not known to be on disk.
-    const int err = errno;
-    frames_.resize(durable_frames_.load());
-    frames_written_.store(frames_.size());
-    return Fail(ErrnoStatus(err, "fdatasync failed on " + segments_.back().file +
-                                     "; frames since the last sync are not indexed"));
-  }
+  if (::fdatasync(fd_) != 0) return SyncFailed(errno);
   durable_frames_.store(frames_.size());
   last_sync_ns_ = MonotonicNs();
   return failure_;
@@ -323,6 +409,12 @@ Status SegmentWriter::Close() {
   if (closed_) return failure_;
   closed_ = true;
   Status status = CloseSegment();
+  {
+    std::lock_guard<std::mutex> lock(sync_mutex_);
+    sync_stop_ = true;
+  }
+  sync_cv_.notify_all();
+  if (sync_thread_.joinable()) sync_thread_.join();
   return failure_.ok() ? status : failure_;
 }
 

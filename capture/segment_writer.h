@@ -4,6 +4,13 @@
 // allows it (one copy per frame: the caller fills a RecordBuffer's payload, the writer adds
 // the header in front), and the file is fdatasync'ed every sync_interval_s.
 //
+// The periodic fdatasync runs on a helper thread of the writer (background_sync) so that the
+// writes go on while it waits: an fdatasync that commits ext4's journal takes 5-50 ms on the
+// project's disk, and the recorder's one writer thread used to spend up to half of its time in
+// them with no data write in flight (docs/capture-throughput.md). The payload CRC can be
+// computed while the caller copies the frame in (RecordBuffer::CopyPayload), so the writer
+// thread does not read the payload again before the disk does.
+//
 // Durability: durable_frames() counts the frames covered by a successful fdatasync. A failed
 // fdatasync is fatal for the stream: the frames written since the last good sync are dropped
 // from the index (never reported as recorded) and every later call returns the failure.
@@ -12,11 +19,14 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <span>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -30,6 +40,8 @@ struct SegmentWriterOptions {
   uint64_t segment_max_bytes = 4ull << 30;    // start a new segment past this size (> 8 KiB)
   uint64_t preallocate_bytes = 256ull << 20;  // fallocate ahead in chunks of this size (>= 0)
   double sync_interval_s = 0.5;               // fdatasync period (>= 0; 0 = every frame)
+  bool background_sync = true;  // periodic fdatasync on a helper thread, writes go on meanwhile
+                                // (with sync_interval_s > 0; false: inside Write)
 
   Status Check() const;
 };
@@ -41,17 +53,31 @@ class RecordBuffer {
   RecordBuffer(RecordBuffer&&) noexcept = default;
   RecordBuffer& operator=(RecordBuffer&&) noexcept = default;
 
-  uint8_t* payload() { return data_.get() + kRecordHeaderSize; }
+  // Writable payload; forgets a CRC stored by CopyPayload (the caller may change the bytes).
+  uint8_t* payload() {
+    crc_size_ = kNoCrc;
+    return data_.get() + kRecordHeaderSize;
+  }
   const uint8_t* payload() const { return data_.get() + kRecordHeaderSize; }
   uint64_t payload_capacity() const { return payload_capacity_; }
   uint8_t* data() { return data_.get(); }
 
+  // Copies `size` (<= payload_capacity()) bytes into the payload and computes their CRC-32C
+  // on the way, in cache-sized pieces, so the writer need not read the payload again. The CRC
+  // is kept until payload() is called for writing.
+  void CopyPayload(const void* source, uint64_t size);
+  // The CRC-32C of the first `size` payload bytes if CopyPayload computed it for that size.
+  bool StoredCrc(uint64_t size, uint32_t* crc) const;
+
  private:
+  static constexpr uint64_t kNoCrc = ~0ull;
   struct Free {
     void operator()(uint8_t* p) const;
   };
   std::unique_ptr<uint8_t, Free> data_;
   uint64_t payload_capacity_ = 0;
+  uint64_t crc_size_ = kNoCrc;  // payload bytes crc_ covers
+  uint32_t crc_ = 0;
 };
 
 // Where a written frame is: the index entry kept in memory until the session is finalized.
@@ -89,7 +115,7 @@ class SegmentWriter {
   Status WriteBatch(std::span<const RecordMeta> records, std::span<RecordBuffer* const> buffers);
   // Copies `payload` into an internal buffer and writes it (tests, simple callers).
   Status Append(const RecordMeta& meta, std::span<const uint8_t> payload);
-  // fdatasync now; advances durable_frames().
+  // fdatasync now (after the background one in flight, if any); advances durable_frames().
   Status Sync();
   // Syncs, trims the reserved tail and closes. Idempotent. Returns the stream's failure if any.
   Status Close();
@@ -119,6 +145,13 @@ class SegmentWriter {
   void Index(const RecordMeta& meta, uint64_t record_size);
   Status MaybeSync();
   Status Fail(Status status);
+  // Background sync: hands the current segment to the sync thread (started on first use);
+  // waits for the one in flight; turns a failure it reported into the stream's failure.
+  void RequestBackgroundSync();
+  void WaitBackgroundSync();
+  Status CheckBackgroundSync();
+  Status SyncFailed(int err);
+  void SyncLoop();
 
   std::filesystem::path session_;
   camera_id_t camera_id_;
@@ -138,6 +171,16 @@ class SegmentWriter {
   Status failure_;
   bool sync_failed_ = false;
   bool closed_ = false;
+
+  // The sync thread's hand-over; guarded by sync_mutex_.
+  std::thread sync_thread_;
+  std::mutex sync_mutex_;
+  std::condition_variable sync_cv_;
+  bool sync_pending_ = false;  // requested or running
+  bool sync_stop_ = false;
+  int sync_fd_ = -1;           // the segment to sync
+  uint64_t sync_frames_ = 0;   // frames written when the sync was requested: durable after it
+  int sync_errno_ = 0;         // the failed sync's errno, for the writer thread
 };
 
 // "segments/cam003-0001.fsseg"
