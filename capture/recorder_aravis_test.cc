@@ -8,6 +8,7 @@
 #include "capture/session_reader.h"
 #include "capture/session_test_util.h"
 #include "capture/session_tools.h"
+#include "core/test_time_scale.h"
 #include "drivers/aravis/aravis_backend.h"
 
 namespace footscan {
@@ -39,10 +40,12 @@ TEST(RecorderAravisTest, FourFakeGigECamerasGiveCompleteFramesets) {
     }
     // The fake camera latches a software trigger and emits the frame on its next 25 Hz frame
     // clock tick; two triggers within one tick become one frame, uncounted. At 5 Hz a tick
-    // would have to be late by 200 ms (a badly overloaded machine) to lose one.
+    // would have to be late by 200 ms (a badly overloaded machine) to lose one. At sanitizer
+    // speed the rate is divided and the limit multiplied by FOOTSCAN_TEST_TIME_SCALE.
+    const double scale = TestTimeScale();
     const nlohmann::json doc = {{"version", 1}, {"output", (dir.path() / "s").string()},
-                                {"frame_rate_hz", 5.0}, {"frame_count", kFrames},
-                                {"duration_s", 15.0}, {"trigger", {{"uri", "software:"}}},
+                                {"frame_rate_hz", 5.0 / scale}, {"frame_count", kFrames},
+                                {"duration_s", 15.0 * scale}, {"trigger", {{"uri", "software:"}}},
                                 {"cameras", cameras},
                                 {"writer", {{"preallocate_bytes", 4 << 20}}}};
     Expected<CaptureConfig> config = ParseCaptureConfig(doc, "capture.json", "/");

@@ -20,6 +20,7 @@
 #include "capture/session_reader.h"
 #include "capture/session_test_util.h"
 #include "capture/session_tools.h"
+#include "core/test_time_scale.h"
 #include "drivers/aravis/aravis_backend.h"
 #include "drivers/sim/sim_backend.h"
 #include "drivers/sim/sim_trigger.h"
@@ -105,14 +106,18 @@ CaptureConfig ParseOrDie(const nlohmann::json& doc) {
   return config ? *config : CaptureConfig{};
 }
 
+// 60 Hz, at most 10 s; at sanitizer speed the rate divided and the limit multiplied by
+// FOOTSCAN_TEST_TIME_SCALE (the same pulses, more time for each).
 nlohmann::json SimConfig(const std::filesystem::path& output, int cameras, uint64_t frames) {
+  const double scale = TestTimeScale();
   nlohmann::json cams = nlohmann::json::array();
   for (int i = 0; i < cameras; ++i) {
     cams.push_back({{"name", "cam" + std::to_string(i)}, {"uri", "sim:cam" + std::to_string(i)},
                     {"exposure_s", 0.001}});
   }
-  return {{"version", 1}, {"output", output.string()}, {"frame_rate_hz", 60.0},
-          {"frame_count", frames}, {"duration_s", 10.0}, {"trigger", {{"uri", "sim-trigger:rig"}}},
+  return {{"version", 1}, {"output", output.string()}, {"frame_rate_hz", 60.0 / scale},
+          {"frame_count", frames}, {"duration_s", 10.0 * scale},
+          {"trigger", {{"uri", "sim-trigger:rig"}}},
           {"cameras", cams}, {"writer", {{"preallocate_bytes", 4 << 20}}}};
 }
 
@@ -213,9 +218,12 @@ CaptureConfig GigEConfig(const std::filesystem::path& output, uint64_t frames, d
                        {"packet_size_bytes", 1500}});  // ~23 packets per frame
   }
   // 5 Hz: the fake camera emits a software-triggered frame on its next 25 Hz clock tick
-  // (recorder_aravis_test), so a trigger is never merged with the next one.
-  const nlohmann::json doc = {{"version", 1}, {"output", output.string()}, {"frame_rate_hz", 5.0},
-                              {"frame_count", frames}, {"duration_s", duration_s},
+  // (recorder_aravis_test), so a trigger is never merged with the next one. At sanitizer speed
+  // the rate is divided and the limit multiplied by FOOTSCAN_TEST_TIME_SCALE.
+  const double scale = TestTimeScale();
+  const nlohmann::json doc = {{"version", 1}, {"output", output.string()},
+                              {"frame_rate_hz", 5.0 / scale}, {"frame_count", frames},
+                              {"duration_s", duration_s * scale},
                               {"trigger", {{"uri", "software:"}}}, {"cameras", cameras},
                               {"writer", {{"preallocate_bytes", 4 << 20}}}};
   CaptureConfig config = ParseOrDie(doc);
@@ -273,7 +281,7 @@ TEST(RecorderFaultsTest, AFakeGigECameraKilledMidRecordingIsReportedAndTheOtherG
   }
   EXPECT_EQ(survivor.frames, kFrames) << summary->BriefReport();
   EXPECT_GE(after, kFrames - 1 - last_dead) << summary->BriefReport();
-  EXPECT_LT(summary->duration_s, 10.0) << summary->BriefReport();
+  EXPECT_LT(summary->duration_s, 10.0 * TestTimeScale()) << summary->BriefReport();
   for (size_t i = 0; i < reader->num_framesets(); ++i) {
     const FramesetEntry& set = reader->frameset_entry(i);
     EXPECT_NE(set.frames[1], kMissingFrame) << "pulse " << set.pulse_id;
@@ -333,7 +341,8 @@ TEST(RecorderFaultsTest, LostPacketsGiveIncompleteFramesNotShiftedPulses) {
     if (set.frames[0] == kMissingFrame) continue;
     const int64_t t0 = reader->frames(0)[set.frames[0]].meta.frame.host_timestamp_ns;
     const int64_t t1 = reader->frames(1)[set.frames[1]].meta.frame.host_timestamp_ns;
-    EXPECT_LT(std::abs(t0 - t1), 100'000'000) << "pulse " << set.pulse_id << ": the cameras' frames "
+    // Half the 200 ms between pulses (both times the scale at sanitizer speed).
+    EXPECT_LT(static_cast<double>(std::abs(t0 - t1)), 100e6 * TestTimeScale()) << "pulse " << set.pulse_id << ": the cameras' frames "
                                               << (t0 - t1) / 1e6 << " ms apart (a shifted pulse id)";
   }
   Expected<VerifyReport> verify = VerifySession(dir.path() / "s");

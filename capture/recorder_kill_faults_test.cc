@@ -1,16 +1,19 @@
 // SIGKILL of the recorder process at random moments (issue 13), repeated 22 times: the test
 // binary re-executes itself as a child that runs the real Recorder (3 sim cameras, sim trigger
 // at 50 Hz, small frames, segment roll-overs during the run) and reports over a pipe every
-// trigger pulse fired and, every 10 ms, the frames each camera has written. The parent stops
-// the child at a seeded random moment spread over the recording (SIGSTOP, so that every report
-// already sent is read), then kills it with SIGKILL, runs RecoverSession and checks:
+// trigger pulse fired and, every 10 ms, the frames each camera has written. The parent waits
+// until the child is recording (its first pulse reported: session, cameras, threads and trigger
+// are up), stops it at a seeded random moment spread over the recording (SIGSTOP, so that every
+// report already sent is read), then kills it with SIGKILL, runs RecoverSession and checks:
 //   - the session recovers without damaged records and VerifySession finds no problem;
 //   - nothing written is lost: every camera has at least the frames it had reported written;
 //   - at most the frames in flight are lost, per camera: pulses fired minus frames recovered
 //     <= buffer_count (frames in the camera driver) + queue_frames (the recorder's queue) + 2
 //     (the frame being rendered and the one being copied), the bound of docs/reliability.md;
 //   - frames keep their pulse order and the sim test pattern's sequence in their pixels.
-// The whole run takes well under a minute (about 1 s per kill).
+// The whole run takes well under a minute (about 1 s per kill). At sanitizer speed the rate is
+// divided and the duration and deadlines multiplied by FOOTSCAN_TEST_TIME_SCALE (the same
+// pulses per recording, the same bound).
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
@@ -29,6 +32,7 @@
 #include "capture/session_reader.h"
 #include "capture/session_test_util.h"
 #include "capture/session_tools.h"
+#include "core/test_time_scale.h"
 #include "drivers/sim/sim_backend.h"
 #include "drivers/sim/sim_trigger.h"
 #include "drivers/sim/sim_trigger_bus.h"
@@ -66,9 +70,10 @@ CaptureConfig ChildConfig(const std::filesystem::path& output) {
     cams.push_back({{"name", "cam" + std::to_string(i)}, {"uri", "sim:cam" + std::to_string(i)},
                     {"exposure_s", 0.001}, {"buffer_count", kBufferCount}});
   }
+  const double scale = TestTimeScale();
   const nlohmann::json doc = {
-      {"version", 1}, {"output", output.string()}, {"frame_rate_hz", kRateHz},
-      {"duration_s", kDurationS}, {"trigger", {{"uri", "sim-trigger:rig"}}}, {"cameras", cams},
+      {"version", 1}, {"output", output.string()}, {"frame_rate_hz", kRateHz / scale},
+      {"duration_s", kDurationS * scale}, {"trigger", {{"uri", "sim-trigger:rig"}}}, {"cameras", cams},
       {"writer", {{"queue_frames", kQueueFrames}, {"segment_max_bytes", 1 << 20},
                   {"preallocate_bytes", 256 << 10}, {"sync_interval_s", 0.05}}}};
   Expected<CaptureConfig> config = ParseCaptureConfig(doc, "capture.json", "/");
@@ -121,18 +126,22 @@ struct ChildReports {
   }
 };
 
-// Reads every message that arrives on `fd` until `deadline` (or EOF).
-void ReadUntil(int fd, ChildReports& reports, std::chrono::steady_clock::time_point deadline) {
+// Reads every message that arrives on `fd` until `done(reports)` holds, `deadline` passes or
+// the pipe ends; returns whether `done` held.
+template <typename Done>
+bool ReadUntil(int fd, ChildReports& reports, std::chrono::steady_clock::time_point deadline,
+               Done done) {
   Message m{};
-  for (;;) {
+  while (!done(reports)) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now()).count();
-    if (left <= 0) return;
+    if (left <= 0) return false;
     pollfd p{fd, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(left)) <= 0) continue;
-    if (::read(fd, &m, sizeof(m)) != sizeof(m)) return;
+    if (::read(fd, &m, sizeof(m)) != sizeof(m)) return false;
     reports.Add(m);
   }
+  return true;
 }
 
 // Every report still in the pipe (the child is stopped or dead).
@@ -204,10 +213,11 @@ std::pair<pid_t, int> SpawnChild(const std::filesystem::path& folder) {
 
 TEST(RecorderKillFaultsTest, SigkillAtRandomMomentsThenRecoverLosesAtMostTheFramesInFlight) {
   constexpr int kKills = 22;
+  const double scale = TestTimeScale();
   std::mt19937 rng(20261213);
-  // Kill moments spread over the whole recording, from its start (setup) to just past its
-  // planned end.
-  std::uniform_real_distribution<double> moment(0.0, kDurationS + 0.1);
+  // Kill moments spread over the whole recording, from its first pulse to just past its
+  // planned end (finalization).
+  std::uniform_real_distribution<double> moment(0.0, (kDurationS + 0.1) * scale);
   uint64_t max_lost = 0, frames = 0;
   int finished_first = 0, with_frames = 0;
   for (int run = 0; run < kKills; ++run) {
@@ -217,17 +227,17 @@ TEST(RecorderKillFaultsTest, SigkillAtRandomMomentsThenRecoverLosesAtMostTheFram
     const auto [child, fd] = SpawnChild(folder);
     ASSERT_GT(child, 0);
     ChildReports reports;
-    // Wait for the child to reach Recorder::Run (process start), then the random moment.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    Message m{};
-    while (!reports.started && std::chrono::steady_clock::now() < deadline &&
-           ::read(fd, &m, sizeof(m)) == sizeof(m)) {
-      reports.Add(m);
-    }
-    ASSERT_TRUE(reports.started) << "the child did not start";
+    // Wait until the child records (its first pulse fired), then the random moment.
+    const auto deadline = std::chrono::steady_clock::now() + ScaledBudget(std::chrono::seconds(30));
+    const bool recording =
+        ReadUntil(fd, reports, deadline, [](const ChildReports& r) { return r.pulses > 0; });
+    ASSERT_TRUE(recording) << (reports.started ? "the child started but fired no pulse"
+                                               : "the child did not start");
     const double at = moment(rng);
-    ReadUntil(fd, reports, std::chrono::steady_clock::now() +
-                               std::chrono::microseconds(static_cast<int64_t>(at * 1e6)));
+    ReadUntil(fd, reports,
+              std::chrono::steady_clock::now() +
+                  std::chrono::microseconds(static_cast<int64_t>(at * 1e6)),
+              [](const ChildReports&) { return false; });
     ::kill(child, SIGSTOP);  // frozen: every report it made is in the pipe
     int wstatus = 0;
     ASSERT_EQ(::waitpid(child, &wstatus, WUNTRACED), child);
@@ -241,11 +251,8 @@ TEST(RecorderKillFaultsTest, SigkillAtRandomMomentsThenRecoverLosesAtMostTheFram
     // A child that ran to its end exited 0 before the kill; otherwise SIGKILL ended it.
     ASSERT_TRUE(WIFSIGNALED(wstatus) || (WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0))
         << "the child failed with exit code " << WEXITSTATUS(wstatus);
-    if (!std::filesystem::exists(folder / "session.json")) {
-      // Killed during setup, before the session existed: nothing was recorded.
-      EXPECT_EQ(reports.pulses, 0u);
-      continue;
-    }
+    // The child was recording (a pulse fired), so its session exists.
+    ASSERT_TRUE(std::filesystem::exists(folder / "session.json"));
     KillOutcome outcome;
     CheckRecovered(folder, reports, outcome);
     if (HasFatalFailure()) return;

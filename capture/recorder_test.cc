@@ -14,6 +14,7 @@
 #include "capture/session_reader.h"
 #include "capture/session_test_util.h"
 #include "capture/session_tools.h"
+#include "core/test_time_scale.h"
 #include "drivers/sim/sim_backend.h"
 #include "drivers/sim/sim_trigger.h"
 
@@ -35,15 +36,18 @@ std::vector<SimCameraSpec> SimSpecs(int n) {
   return specs;
 }
 
+// 60 Hz and a 10 s limit on a release build; at sanitizer speed (FOOTSCAN_TEST_TIME_SCALE) the
+// rate is divided and the limit multiplied by the scale: the same pulses, more time per frame.
 nlohmann::json ConfigJson(const std::filesystem::path& output, int cameras,
                           const std::string& trigger, uint64_t frame_count) {
+  const double scale = TestTimeScale();
   nlohmann::json cams = nlohmann::json::array();
   for (int i = 0; i < cameras; ++i) {
     cams.push_back({{"name", "cam" + std::to_string(i)}, {"uri", "sim:cam" + std::to_string(i)},
                     {"role", i < 2 ? "top" : "under_glass"}, {"exposure_s", 0.001}});
   }
-  return {{"version", 1}, {"output", output.string()}, {"frame_rate_hz", 60.0},
-          {"frame_count", frame_count}, {"duration_s", 10.0},
+  return {{"version", 1}, {"output", output.string()}, {"frame_rate_hz", 60.0 / scale},
+          {"frame_count", frame_count}, {"duration_s", 10.0 * scale},
           {"trigger", {{"uri", trigger}}}, {"cameras", cams},
           {"writer", {{"preallocate_bytes", 8 << 20}, {"queue_frames", 16}}}};
 }
@@ -232,7 +236,8 @@ TEST(RecorderTest, DiskFullStopsTheRecordingWithAValidSession) {
     Expected<RecorderSummary> summary = recorder.Run();
     ASSERT_TRUE(summary) << summary.status().ToString();
     EXPECT_EQ(summary->stop_reason, "disk_full");
-    EXPECT_LT(summary->duration_s, 5.0);  // 6 MiB hold about 60 frames: well under a second
+    // 6 MiB hold about 60 frames: well under a second (times the scale at sanitizer speed).
+    EXPECT_LT(summary->duration_s, 5.0 * TestTimeScale());
     Expected<SessionReader> reader = SessionReader::Open(disk / "s");
     ASSERT_TRUE(reader) << reader.status().ToString();
     EXPECT_EQ(reader->manifest().stop_reason, "disk_full");

@@ -17,6 +17,7 @@
 #include "capture/session_reader.h"
 #include "capture/session_test_util.h"
 #include "capture/session_tools.h"
+#include "core/test_time_scale.h"
 #include "drivers/sim/sim_backend.h"
 #include "drivers/sim/sim_trigger_bus.h"
 #include "drivers/usb_trigger/testing/umockdev_trigger_box.h"
@@ -41,7 +42,7 @@ class WiredBoxBackend : public TriggerBackend {
   }
   Expected<std::unique_ptr<TriggerSource>> Open(std::string_view id) override {
     UsbTriggerOptions options;
-    options.command_timeout_ms = 200;
+    options.command_timeout_ms = static_cast<int>(200 * TestTimeScale());
     Expected<std::unique_ptr<UsbTriggerBox>> box = OpenUsbTriggerBox(id, options);
     if (!box) return box.status();
     (*box)->SetPulseListener([](const TriggerPulse& pulse) {
@@ -67,15 +68,18 @@ CameraManager RigWithBox() {
   return manager;
 }
 
+// The box pulses at 50 Hz; at sanitizer speed at 50 Hz / FOOTSCAN_TEST_TIME_SCALE, and the
+// duration is multiplied by it (the same pulses, more time for each).
 CaptureConfig BoxConfig(const std::filesystem::path& output, uint64_t frames, double duration_s) {
+  const double scale = TestTimeScale();
   nlohmann::json cams = nlohmann::json::array();
   for (int i = 0; i < kCameras; ++i) {
     cams.push_back({{"name", "cam" + std::to_string(i)}, {"uri", "sim:cam" + std::to_string(i)},
                     {"exposure_s", 0.001}});
   }
   const nlohmann::json doc = {
-      {"version", 1}, {"output", output.string()}, {"frame_rate_hz", 50.0},
-      {"frame_count", frames}, {"duration_s", duration_s},
+      {"version", 1}, {"output", output.string()}, {"frame_rate_hz", 50.0 / scale},
+      {"frame_count", frames}, {"duration_s", duration_s * scale},
       {"trigger", {{"uri", std::string("usb-trigger:") + EmulatedTriggerBox::DefaultInfo().serial}}},
       {"cameras", cams}, {"writer", {{"preallocate_bytes", 4 << 20}}}};
   Expected<CaptureConfig> config = ParseCaptureConfig(doc, "capture.json", "/");
@@ -118,7 +122,7 @@ TEST(RecorderTriggerFaultsTest, ABoxUnpluggedMidRecordingStopsItWithAValidSessio
   ASSERT_TRUE(summary) << summary.status().ToString();
   ASSERT_TRUE(unplugged.load());
   EXPECT_EQ(summary->stop_reason, "trigger_lost") << summary->BriefReport();
-  EXPECT_LT(summary->duration_s, 3.5) << "the recorder must stop when the box is gone";
+  EXPECT_LT(summary->duration_s, 3.5 * TestTimeScale()) << "the recorder must stop when the box is gone";
   EXPECT_NE(summary->trigger_error.find("lost mid-recording"), std::string::npos)
       << summary->trigger_error;
   EXPECT_NE(summary->BriefReport().find(summary->trigger_error), std::string::npos);
@@ -146,7 +150,7 @@ TEST(RecorderTriggerFaultsTest, ABoxThatStopsAnsweringIsReportedAndTheSessionIsV
   EXPECT_NE(summary->trigger_error.find("did not stop"), std::string::npos) << summary->trigger_error;
   EXPECT_NE(summary->trigger_error.find("no reply"), std::string::npos) << summary->trigger_error;
   EXPECT_EQ(summary->ToJson().at("trigger_error"), summary->trigger_error);
-  // The box kept pulsing after it fell silent: 1.5 s at 50 Hz.
+  // The box kept pulsing after it fell silent: 1.5 s at 50 Hz (both scaled alike).
   EXPECT_GE(summary->framesets, 60u) << summary->BriefReport();
   ExpectValidSession(dir.path() / "s", *summary);
 }
