@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "core/error.h"
@@ -39,17 +40,22 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kPacketSize = 16;
 static_assert(kPacketSize <= SceneTracer::kMaxBatch);
 
-// Traces rays in 16-ray packets (rtcIntersect16): the first segments of all rays, then the
-// continuations of the rays that were refracted through the plate (a parallel slab is crossed
-// at most once). `ray(i, &origin, &direction)` makes ray i of `count`; `done(start, lanes,
-// paths)` receives the paths of rays start .. start + lanes - 1.
+// Traces rays from one origin (a camera centre) in 16-ray packets (rtcIntersect16): the first
+// segments of all rays, then the continuations of the rays that were refracted through the
+// plate (a parallel slab is crossed at most once). `ray(i, &direction)` makes ray i of `count`;
+// `done(start, lanes, paths)` receives the paths of rays start .. start + lanes - 1. The glass
+// entry of the first segments uses the origin's constants (SceneTracer::GlassOrigin), and
+// first segments from below the plate that certainly hit nothing (ClearBelowGlass) are not
+// sent to Embree: the same results, fewer queries.
 template <typename MakeRay, typename Done>
-void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int count,
-                    const MakeRay& ray, const Done& done) {
+void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer,
+                    const SceneTracer::GlassOrigin& from, int count, const MakeRay& ray,
+                    const Done& done) {
   constexpr double kSlack = SceneTracer::kGlassContactSlack;
   constexpr double kRestart = SceneTracer::kRestartOffset;
+  const Eigen::Vector3d& origin = from.origin;
   RayPacket16 first, second;
-  Eigen::Vector3d origins[kPacketSize], directions[kPacketSize];
+  Eigen::Vector3d directions[kPacketSize];
   Eigen::Vector3d exits[kPacketSize], refracted[kPacketSize];
   bool through_glass[kPacketSize], escaped_below[kPacketSize];
   PathHit paths[kPacketSize];
@@ -57,24 +63,29 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
     const int lanes = std::min(kPacketSize, count - start);
     first.Reset();
     second.Reset();
+    bool any_query = false;
     for (int lane = 0; lane < lanes; ++lane) {
-      ray(start + lane, &origins[lane], &directions[lane]);
-      first.Set(lane, origins[lane], directions[lane], 0.0,
-                tracer.GlassEntry(origins[lane], directions[lane]) + kSlack);
+      ray(start + lane, &directions[lane]);
+      const double t_glass = tracer.GlassEntry(from, directions[lane]);
+      first.Set(lane, origin, directions[lane], 0.0, t_glass + kSlack);
+      if (from.side < 0 && tracer.ClearBelowGlass(origin, directions[lane], t_glass)) {
+        first.valid[lane] = 0;  // a miss, tfar as set (what Embree leaves for a miss)
+      } else {
+        any_query = true;
+      }
     }
-    embree.Intersect(&first, /*coherent=*/true);
+    if (any_query) embree.Intersect(&first, /*coherent=*/true);
     bool any_glass = false;
     for (int lane = 0; lane < lanes; ++lane) {
       through_glass[lane] = false;
       const RayHit hit = first.Hit(lane);
       escaped_below[lane] = false;
       if (hit.hit() || !std::isfinite(first.rays.ray.tfar[lane])) continue;
-      if (tracer.EscapesBelow(origins[lane], directions[lane],
-                              first.rays.ray.tfar[lane] - kSlack)) {
+      if (tracer.EscapesBelow(origin, directions[lane], first.rays.ray.tfar[lane] - kSlack)) {
         escaped_below[lane] = true;
         continue;
       }
-      if (tracer.PassGlass(origins[lane], directions[lane], &exits[lane], &refracted[lane])) {
+      if (tracer.PassGlass(origin, directions[lane], &exits[lane], &refracted[lane])) {
         through_glass[lane] = any_glass = true;
         const Eigen::Vector3d restart = exits[lane] - kRestart * refracted[lane];
         second.Set(lane, restart, refracted[lane], 0.0,
@@ -96,8 +107,8 @@ void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer, int co
       } else {
         path.hit = first.Hit(lane);
         path.direction = directions[lane];
-        path.segment_origin = origins[lane];
-        path.point = origins[lane] + path.hit.distance * directions[lane];
+        path.segment_origin = origin;
+        path.point = origin + path.hit.distance * directions[lane];
         path.depth_m = path.hit.distance;
         if (escaped_below[lane]) {
           path.transmittance = tracer.scene().glass_transmittance;
@@ -153,9 +164,11 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
                              const RigCamera& camera, const RenderOptions& options,
                              Counters* counters) {
   const PinholeCamera pinhole = camera.Pinhole();
-  const CameraRayTable table(pinhole, options.ray_table_spacing_px);
+  const std::shared_ptr<const CameraRayTable> shared_table =
+      SharedCameraRayTable(pinhole, options.ray_table_spacing_px);
+  const CameraRayTable& table = *shared_table;
   const Eigen::Matrix3d world_from_cam = camera.cam_from_world.rotation.inverse().toRotationMatrix();
-  const Eigen::Vector3d center = camera.center_in_world();
+  const SceneTracer::GlassOrigin from = tracer.PrepareGlassOrigin(camera.center_in_world());
   const int width = camera.width, height = camera.height;
   const int n = options.samples_per_axis, samples = n * n;
   const double inverse_n = 1.0 / n;
@@ -188,11 +201,8 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
   ParallelForRange(0, static_cast<size_t>(height), [&](size_t row_begin, size_t row_end) {
     for (int y = static_cast<int>(row_begin); y < static_cast<int>(row_end); ++y) {
       TraceInPackets(
-          embree, tracer, width,
-          [&](int x, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
-            *origin = center;
-            *direction = direction_at(x, y);
-          },
+          embree, tracer, from, width,
+          [&](int x, Eigen::Vector3d* direction) { *direction = direction_at(x, y); },
           [&](int start, int lanes, const PathHit* paths) {
             for (int x = start; x < start + lanes; ++x) {
               const PathHit& path = paths[x - start];
@@ -243,15 +253,14 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
       const int count = static_cast<int>(sampled.size()) * samples;
       // Stratified jittered samples: sample s of pixel x at cell (s % n, s / n).
       TraceInPackets(
-          embree, tracer, count,
-          [&](int i, Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
+          embree, tracer, from, count,
+          [&](int i, Eigen::Vector3d* direction) {
             const size_t p = static_cast<size_t>(i / samples);
             const int x = sampled[p], s = i % samples;
             // = Hash(camera_seed, pixel, s) = Mix(Hash(camera_seed, pixel) ^ Mix(s)).
             const uint64_t key = render_random::Mix(pixel_keys[p] ^ sample_mix[s]);
             const double jx = render_random::UnitDouble(render_random::Mix(key));
             const double jy = render_random::UnitDouble(render_random::Mix(key + 1));
-            *origin = center;
             *direction = direction_at(x - 0.5 + (s % n + jx) * inverse_n,
                                       y - 0.5 + (s / n + jy) * inverse_n);
           },

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <vector>
 
 #include "calib/pinhole_camera.h"
@@ -45,5 +46,13 @@ class CameraRayTable {
   int nodes_y_;
   std::vector<Eigen::Vector2d> nodes_;
 };
+
+// The table of a camera model, shared between framesets: the cameras do not change within a
+// session, so each (intrinsics, image size, spacing) is built once and kept, up to
+// kMaxSharedRayTables of them (the least recently used dropped). Thread-safe. The table is
+// the one CameraRayTable(camera, spacing_px) builds, so renders do not depend on the cache.
+inline constexpr size_t kMaxSharedRayTables = 32;
+std::shared_ptr<const CameraRayTable> SharedCameraRayTable(const PinholeCamera& camera,
+                                                           int spacing_px);
 
 }  // namespace footscan

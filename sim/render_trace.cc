@@ -11,6 +11,9 @@ namespace {
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Occlusion rays skip this much at both ends (BVH coordinates are single precision).
 constexpr double kShadowEpsilon = 1e-5;
+// Geometry this close above the glass bottom might be hit within a first segment's contact
+// slack (and Embree's single precision), so it disables ClearBelowGlass.
+constexpr double kNearBottom = 1e-4;
 
 }  // namespace
 
@@ -28,13 +31,16 @@ SceneTracer::SceneTracer(const Scene& scene, const EmbreeScene& embree, const Gl
   if (plate_ != nullptr) {
     const double bottom = plate_->offset_m - plate_->thickness_m;
     for (const SceneMesh& mesh : scene.meshes) {
-      for (Eigen::Index v = 0; v < mesh.vertices.rows() && !geometry_below_glass_; ++v) {
-        geometry_below_glass_ = plate_->normal.dot(mesh.vertices.row(v).transpose()) < bottom;
+      for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
+        const double height = plate_->normal.dot(mesh.vertices.row(v).transpose());
+        geometry_below_glass_ = geometry_below_glass_ || height < bottom;
+        geometry_near_bottom_ = geometry_near_bottom_ || height < bottom + kNearBottom;
       }
     }
     for (const SceneSphere& sphere : scene.spheres) {
-      geometry_below_glass_ = geometry_below_glass_ ||
-                              plate_->normal.dot(sphere.center) - sphere.radius_m < bottom;
+      const double height = plate_->normal.dot(sphere.center) - sphere.radius_m;
+      geometry_below_glass_ = geometry_below_glass_ || height < bottom;
+      geometry_near_bottom_ = geometry_near_bottom_ || height < bottom + kNearBottom;
     }
     reach_below_m_ = plate_->thickness_m +
                      (scene.frame.enabled
@@ -58,6 +64,35 @@ bool SceneTracer::EscapesBelow(const Eigen::Vector3d& origin, const Eigen::Vecto
   const Eigen::Vector3d entry = origin + t_glass * direction;
   return std::abs(entry.x()) < 0.5 * plate_->size_x_m - margin &&
          std::abs(entry.y()) < 0.5 * plate_->size_y_m - margin;
+}
+
+bool SceneTracer::ClearBelowGlass(const Eigen::Vector3d& origin,
+                                  const Eigen::Vector3d& direction, double t_glass) const {
+  if (plate_ == nullptr || geometry_near_bottom_ || !std::isfinite(t_glass)) return false;
+  const double c = plate_->normal.dot(direction);
+  if (!(c > 0.0)) return false;
+  // Sideways travel from the bars' bottom up to the glass is at most reach * tan(angle).
+  const double tan_air = std::sqrt(std::max(0.0, 1.0 - c * c)) / c;
+  const double margin = reach_below_m_ * tan_air + 1e-6;
+  const Eigen::Vector3d entry = origin + t_glass * direction;
+  return std::abs(entry.x()) < 0.5 * plate_->size_x_m - margin &&
+         std::abs(entry.y()) < 0.5 * plate_->size_y_m - margin;
+}
+
+SceneTracer::GlassOrigin SceneTracer::PrepareGlassOrigin(const Eigen::Vector3d& origin) const {
+  GlassOrigin from;
+  from.origin = origin;
+  if (plate_ == nullptr) return from;
+  const double s = plate_->normal.dot(origin);
+  const double top = plate_->offset_m, bottom = plate_->offset_m - plate_->thickness_m;
+  if (s > top) {
+    from.side = 1;
+    from.numerator = top - s;
+  } else if (s < bottom) {
+    from.side = -1;
+    from.numerator = bottom - s;
+  }
+  return from;
 }
 
 bool SceneTracer::PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "calib/refractive_camera.h"
@@ -52,6 +53,31 @@ class SceneTracer {
                    const RayHit& first, bool coherent) const;
   // Distance to where the ray enters the plate, or infinity if it does not.
   double GlassEntry(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) const;
+
+  // GlassEntry's part that depends only on the origin, for the many rays from one camera
+  // centre: which surface the rays can enter through and the plane's offset from the origin.
+  struct GlassOrigin {
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+    int side = 0;            // +1: above the top surface, -1: below the bottom one, 0: neither
+    double numerator = 0.0;  // (surface offset - normal . origin), as GlassEntry computes it
+  };
+  GlassOrigin PrepareGlassOrigin(const Eigen::Vector3d& origin) const;
+  // GlassEntry(from.origin, direction), with the same operations (bit for bit).
+  double GlassEntry(const GlassOrigin& from, const Eigen::Vector3d& direction) const {
+    if (from.side == 0) return std::numeric_limits<double>::infinity();
+    const double c = plate_->normal.dot(direction);
+    if (from.side > 0 ? !(c < 0.0) : !(c > 0.0)) return std::numeric_limits<double>::infinity();
+    const double t = from.numerator / c;
+    return InsideOutline(from.origin + t * direction) ? t : std::numeric_limits<double>::infinity();
+  }
+
+  // Whether a ray going up from below the plate, entering the glass bottom at distance
+  // t_glass, certainly hits nothing before it: no scene geometry lies at or below the glass
+  // bottom, and the ray passes the frame's bars (it enters the glass farther inside the outline
+  // than it travels sideways between the bars' bottom and the glass). The mirror of
+  // EscapesBelow; such first segments need no BVH query (Embree would report a miss).
+  bool ClearBelowGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                       double t_glass) const;
   // Refracts a ray that enters the plate through both surfaces: where it leaves and its new
   // direction; false if it leaves through the plate's edge (into the frame).
   bool PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
@@ -84,6 +110,7 @@ class SceneTracer {
   const GlassPlate* plate_;
   std::vector<ProjectorLighting> lights_;
   bool geometry_below_glass_ = false;  // a mesh vertex or sphere below the glass bottom
+  bool geometry_near_bottom_ = false;  // ... or within kNearBottom above it
   double reach_below_m_ = 0.0;         // depth below the glass bottom that rays can hit
   std::array<double, kPlateNumParams> plate_up_{};    // the plate as given (normal up)
   std::array<double, kPlateNumParams> plate_down_{};  // the same slab seen from above
