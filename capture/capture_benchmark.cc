@@ -9,8 +9,9 @@
 //                            the raw rate measured right before and right after on the same
 //                            disk (2 GiB each); reports written MB/s, raw MB/s, their ratio,
 //                            drops and CPU per frame (whole process).
-//   BM_Recorder12CamerasInlineSync/F  the same with the periodic fdatasync in the writer
-//                            thread (SegmentWriterOptions::background_sync = false).
+//   BM_Recorder12CamerasOneWriter/F   the same with one writer thread instead of two.
+//   BM_Recorder12CamerasInlineSync/F  one writer thread, periodic fdatasync in it
+//                            (SegmentWriterOptions::background_sync = false): the old writer.
 // Files go to FOOTSCAN_BENCH_DIR (default: the current folder) and are deleted afterwards.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
@@ -148,7 +149,7 @@ class StampSource : public SimFrameSource {
   }
 };
 
-void RunRecorder12Cameras(benchmark::State& state, bool background_sync) {
+void RunRecorder12Cameras(benchmark::State& state, bool background_sync, size_t writers) {
   const auto dir = BenchDir("recorder");
   const double seconds = BenchSeconds();
   const auto fps = static_cast<double>(state.range(0));
@@ -183,6 +184,7 @@ void RunRecorder12Cameras(benchmark::State& state, bool background_sync) {
     }
     CameraManager manager = CameraManager::CreateDefault(backends);
     Recorder recorder(manager, config);
+    recorder.SetWriterThreads(writers);
     Expected<RecorderSummary> summary = recorder.Run();
     if (!summary) {
       state.SkipWithError(summary.status().ToString().c_str());
@@ -217,12 +219,16 @@ void RunRecorder12Cameras(benchmark::State& state, bool background_sync) {
   }
   std::filesystem::remove_all(dir);
 }
-void BM_Recorder12Cameras(benchmark::State& state) { RunRecorder12Cameras(state, true); }
+void BM_Recorder12Cameras(benchmark::State& state) {
+  RunRecorder12Cameras(state, true, Recorder::kDefaultWriterThreads);
+}
 BENCHMARK(BM_Recorder12Cameras)->Arg(60)->Arg(30)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
-// The same with the periodic fdatasync inside the writer thread (the writer before
-// 2026-12-13's background sync), to compare the two in one run.
-void BM_Recorder12CamerasInlineSync(benchmark::State& state) { RunRecorder12Cameras(state, false); }
+// The same with one writer thread, and with one writer thread whose periodic fdatasyncs are
+// inline (the writer before 2026-12-13), to compare them in one run.
+void BM_Recorder12CamerasOneWriter(benchmark::State& state) { RunRecorder12Cameras(state, true, 1); }
+BENCHMARK(BM_Recorder12CamerasOneWriter)->Arg(60)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+void BM_Recorder12CamerasInlineSync(benchmark::State& state) { RunRecorder12Cameras(state, false, 1); }
 BENCHMARK(BM_Recorder12CamerasInlineSync)->Arg(60)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
 }  // namespace

@@ -61,6 +61,8 @@ struct Recorder::Stream {
   std::string error;           // guarded by mutex
   bool write_failed = false;   // writer thread only
 
+  Writer* writer = nullptr;  // the writer thread that writes this camera
+
   std::atomic<bool> acquiring{true};
   std::atomic<bool> alive{true};
   std::atomic<uint64_t> received{0};
@@ -77,6 +79,24 @@ struct Recorder::Stream {
   }
 };
 
+// One writer thread and the cameras it writes; `seq` counts the frames they queued.
+struct Recorder::Writer {
+  std::vector<Stream*> streams;
+  std::thread thread;
+  std::mutex mutex;  // guards seq, finished
+  std::condition_variable ready;
+  uint64_t seq = 0;
+  bool finished = false;  // the acquisition threads have ended
+
+  void Notify() {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      ++seq;
+    }
+    ready.notify_one();
+  }
+};
+
 Recorder::Recorder(CameraManager& manager, CaptureConfig config)
     : manager_(manager), config_(std::move(config)) {}
 
@@ -85,12 +105,21 @@ Recorder::~Recorder() {
     stream->acquiring.store(false);
     if (stream->acquire_thread.joinable()) stream->acquire_thread.join();
   }
-  {
-    std::lock_guard<std::mutex> lock(write_mutex_);
-    acquisition_finished_ = true;
+  StopWriters();
+}
+
+// After the acquisition threads ended: the writers write what is queued and return.
+void Recorder::StopWriters() {
+  for (auto& w : writers_) {
+    {
+      std::lock_guard<std::mutex> lock(w->mutex);
+      w->finished = true;
+    }
+    w->ready.notify_all();
   }
-  write_ready_.notify_all();
-  if (write_thread_.joinable()) write_thread_.join();
+  for (auto& w : writers_) {
+    if (w->thread.joinable()) w->thread.join();
+  }
 }
 
 Status Recorder::Setup() {
@@ -157,6 +186,12 @@ Status Recorder::Setup() {
   if (!writer) return writer.status();
   writer_ = std::move(*writer);
   for (auto& stream : streams_) stream->segment = &writer_->stream(stream->slot);
+  const size_t n = std::min(writer_threads_, streams_.size());
+  for (size_t i = 0; i < n; ++i) writers_.push_back(std::make_unique<Writer>());
+  for (auto& stream : streams_) {
+    stream->writer = writers_[stream->slot % n].get();
+    stream->writer->streams.push_back(stream.get());
+  }
   return Status::Ok();
 }
 
@@ -222,31 +257,27 @@ void Recorder::AcquireLoop(Stream& s) {
       std::lock_guard<std::mutex> lock(s.mutex);
       s.pending.push_back(*slot);
     }
-    {
-      std::lock_guard<std::mutex> lock(write_mutex_);
-      ++write_seq_;
-    }
-    write_ready_.notify_one();
+    s.writer->Notify();
   }
 }
 
 // Passes over the cameras until a pass finds nothing queued after the acquisition threads
 // ended; sleeps while no camera has queued a frame since the last look.
-void Recorder::WriteLoop() {
+void Recorder::WriteLoop(Writer& w) {
   for (;;) {
     uint64_t seen;
     bool finished;
     {
-      std::lock_guard<std::mutex> lock(write_mutex_);
-      seen = write_seq_;
-      finished = acquisition_finished_;
+      std::lock_guard<std::mutex> lock(w.mutex);
+      seen = w.seq;
+      finished = w.finished;
     }
     bool wrote = false;
-    for (auto& s : streams_) wrote |= WriteQueued(*s);
+    for (Stream* s : w.streams) wrote |= WriteQueued(*s);
     if (wrote) continue;
     if (finished) break;  // every frame queued before `finished` was seen by this pass
-    std::unique_lock<std::mutex> lock(write_mutex_);
-    write_ready_.wait(lock, [&] { return write_seq_ != seen || acquisition_finished_; });
+    std::unique_lock<std::mutex> lock(w.mutex);
+    w.ready.wait(lock, [&] { return w.seq != seen || w.finished; });
   }
 }
 
@@ -360,7 +391,7 @@ Expected<RecorderSummary> Recorder::Run() {
       return status.WithContext("starting camera " + s->camera.name);
     }
   }
-  write_thread_ = std::thread([this] { WriteLoop(); });
+  for (auto& w : writers_) w->thread = std::thread([this, writer = w.get()] { WriteLoop(*writer); });
   for (auto& s : streams_) {
     s->acquire_thread = std::thread([this, stream = s.get()] { AcquireLoop(*stream); });
   }
@@ -409,12 +440,7 @@ Expected<RecorderSummary> Recorder::Run() {
   for (auto& s : streams_) s->acquiring.store(false);
   for (auto& s : streams_) s->acquire_thread.join();
   for (auto& s : streams_) (void)s->device->Stop();
-  {
-    std::lock_guard<std::mutex> lock(write_mutex_);
-    acquisition_finished_ = true;
-  }
-  write_ready_.notify_all();
-  write_thread_.join();
+  StopWriters();
   const double cpu_s = ProcessCpuSeconds() - cpu_start;
 
   FinalizeInput input;

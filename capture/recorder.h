@@ -1,22 +1,24 @@
 // Recorder: records a session from the cameras and trigger of a CaptureConfig.
 //
 // It opens and configures every camera through the CameraManager (any backend: Aravis, V4L2,
-// or sim, which the simulator renders through), arms the trigger, and runs two threads per
-// camera: an acquisition thread per camera copies each frame into a free record buffer (the one
-// copy per frame) and releases the driver's buffer at once; one writer thread for the session
-// (its folder is on one disk) goes round the cameras and writes all the records a camera has
-// queued in one vectored O_DIRECT write, so the disk sees few large sequential writes and the
-// batches grow by themselves when it falls behind. Each camera's queue is bounded by
+// or sim, which the simulator renders through), arms the trigger, and runs an acquisition
+// thread per camera, which copies each frame into a free record buffer (the one copy per frame,
+// CRC-32C computed on the way) and releases the driver's buffer at once, and a few writer
+// threads for the session (its folder is on one disk; two by default, each with every other
+// camera), which go round their cameras and write all the records a camera has queued in one
+// vectored O_DIRECT write, so the disk sees few large sequential writes and the batches grow
+// by themselves when it falls behind; the segments' fdatasyncs run on helper threads meanwhile. Each camera's queue is bounded by
 // queue_frames buffers, all allocated and touched before recording starts; when the disk falls
 // behind, whole framesets are dropped (every camera's frame of a trigger pulse, decided once per
-// pulse: frameset_admission.h) and counted; acquisition never waits for the disk. A camera that disappears is reported and the others go on; a full disk stops the
-// recording cleanly. Stops on duration, frame count, RequestStop() or the stop flag (which the
+// pulse: frameset_admission.h) and counted; acquisition never waits for the disk. A camera
+// that disappears is reported and the others go on; a full disk stops the recording cleanly. Stops on duration, frame count, RequestStop() or the stop flag (which the
 // CLI sets from SIGINT/SIGTERM), then finalizes the session: framesets are assembled by
 // trigger pulse id (or timestamp), drops counted per camera and per frameset.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <functional>
@@ -98,12 +100,20 @@ class Recorder {
     status_callback_ = std::move(callback);
     status_interval_s_ = interval_s;
   }
+  // Writer threads (>= 1, at most one per camera; default kDefaultWriterThreads); call before
+  // Run(). Each owns every n-th camera and writes its queued records in turn.
+  void SetWriterThreads(size_t n) { writer_threads_ = std::max<size_t>(1, n); }
+  // Two: while one writer waits for the CPU (a loaded machine) or prepares its next write,
+  // the other can have its write in flight (docs/capture-throughput.md).
+  static constexpr size_t kDefaultWriterThreads = 2;
 
  private:
   struct Stream;
+  struct Writer;
   Status Setup();
   void AcquireLoop(Stream& stream);
-  void WriteLoop();
+  void WriteLoop(Writer& writer);
+  void StopWriters();
   bool WriteQueued(Stream& stream);
   RecorderStatus Snapshot(double elapsed_s, double interval_s);
   std::string CheckStop(double elapsed_s) const;
@@ -117,11 +127,8 @@ class Recorder {
   std::unique_ptr<class SessionWriter> writer_;
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> disk_full_{false};
-  std::thread write_thread_;
-  std::mutex write_mutex_;  // guards write_seq_, acquisition_finished_
-  std::condition_variable write_ready_;
-  uint64_t write_seq_ = 0;  // counts frames queued by any camera
-  bool acquisition_finished_ = false;
+  std::vector<std::unique_ptr<Writer>> writers_;
+  size_t writer_threads_ = kDefaultWriterThreads;
   const std::atomic<bool>* external_stop_ = nullptr;
   std::function<void(const RecorderStatus&)> status_callback_;
   double status_interval_s_ = 1.0;
