@@ -43,10 +43,11 @@ static_assert(kPacketSize <= SceneTracer::kMaxBatch);
 // Traces rays from one origin (a camera centre) in 16-ray packets (rtcIntersect16): the first
 // segments of all rays, then the continuations of the rays that were refracted through the
 // plate (a parallel slab is crossed at most once). `ray(i, &direction)` makes ray i of `count`;
-// `done(start, lanes, paths)` receives the paths of rays start .. start + lanes - 1. The glass
-// entry of the first segments uses the origin's constants (SceneTracer::GlassOrigin), and
-// first segments from below the plate that certainly hit nothing (ClearBelowGlass) are not
-// sent to Embree: the same results, fewer queries.
+// `done(start, lanes, paths)` receives the paths of rays start .. start + lanes - 1; both are
+// called in order of i, once per ray (`done` receives each packet's start). The glass entry
+// of the first segments uses the origin's constants (SceneTracer::GlassOrigin), and first
+// segments from below the plate that certainly hit nothing (ClearBelowGlass) are not sent to
+// Embree: the same results, fewer queries.
 template <typename MakeRay, typename Done>
 void TraceInPackets(const EmbreeScene& embree, const SceneTracer& tracer,
                     const SceneTracer::GlassOrigin& from, int count, const MakeRay& ray,
@@ -128,7 +129,7 @@ struct Counters {
 void AllocateGroundTruth(int width, int height, const RenderOptions& options,
                          CameraRender* render) {
   if (options.ground_truth || options.hit_ids) {
-    render->depth_m = cv::Mat1f(height, width, kNaN);
+    render->depth_m = cv::Mat1f(height, width);  // every pixel is written in pass 1
     render->mask = Image(ImageFormat{width, height, 1, SampleType::kU8});
   }
   if (options.hit_ids) {
@@ -142,6 +143,7 @@ void AllocateGroundTruth(int width, int height, const RenderOptions& options,
 void StoreGroundTruth(const EmbreeScene& embree, const PathHit& path, int x, int y,
                       const RenderOptions& options, CameraRender* render) {
   uint8_t mask = 0;
+  render->depth_m(y, x) = kNaN;
   if (path.hit.hit()) {
     const SurfacePoint surface = embree.Identify(path.hit);
     render->depth_m(y, x) = static_cast<float>(path.depth_m);
@@ -178,7 +180,7 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
   CameraRender render;
   render.camera_id = camera.id;
   render.camera_name = camera.name;
-  cv::Mat1f signal(height, width, 0.0f);
+  cv::Mat1f signal(height, width);  // every pixel is written in pass 2
   AllocateGroundTruth(width, height, options, &render);
   const double gain = options.sensor.gain_dn / samples;
 
@@ -193,30 +195,51 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
   // contains the pixel's footprint, and a straight edge entering the footprint would contain
   // one of the diamond's corners. Such pixels take the background radiance without sampling.
   constexpr uint8_t kHitSomething = 255;
-  cv::Mat1b centre_class(height, width, kHitSomething);  // else: glass passes of a miss
+  cv::Mat1b centre_class(height, width);  // kHitSomething, else: glass passes of a miss
   // What a miss returns (SceneTracer::Radiance): the room, through the plate at most once.
   const double background_radiance[2] = {
       tracer.scene().background_radiance,
       tracer.scene().background_radiance * tracer.scene().glass_transmittance};
-  ParallelForRange(0, static_cast<size_t>(height), [&](size_t row_begin, size_t row_end) {
-    for (int y = static_cast<int>(row_begin); y < static_cast<int>(row_end); ++y) {
+  // In tiles of 4 x 4 pixels, one packet each: more coherent than 16 pixels of one row, so
+  // Embree's packet traversal visits fewer nodes. Rays and results do not depend on it.
+  constexpr int kTile = 4;
+  const size_t bands = static_cast<size_t>((height + kTile - 1) / kTile);
+  ParallelForRange(0, bands, [&](size_t band_begin, size_t band_end) {
+    std::vector<int> tile_x, tile_y;  // the band's pixels in tile order
+    tile_x.reserve(static_cast<size_t>(kTile * width));
+    tile_y.reserve(static_cast<size_t>(kTile * width));
+    for (size_t band = band_begin; band < band_end; ++band) {
+      const int y0 = static_cast<int>(band) * kTile, y1 = std::min(y0 + kTile, height);
+      tile_x.clear();
+      tile_y.clear();
+      for (int x0 = 0; x0 < width; x0 += kTile) {
+        for (int y = y0; y < y1; ++y) {
+          for (int x = x0; x < std::min(x0 + kTile, width); ++x) {
+            tile_x.push_back(x);
+            tile_y.push_back(y);
+          }
+        }
+      }
       TraceInPackets(
-          embree, tracer, from, width,
-          [&](int x, Eigen::Vector3d* direction) { *direction = direction_at(x, y); },
+          embree, tracer, from, static_cast<int>(tile_x.size()),
+          [&](int i, Eigen::Vector3d* direction) {
+            *direction = direction_at(tile_x[i], tile_y[i]);
+          },
           [&](int start, int lanes, const PathHit* paths) {
-            for (int x = start; x < start + lanes; ++x) {
-              const PathHit& path = paths[x - start];
+            for (int lane = 0; lane < lanes; ++lane) {
+              const PathHit& path = paths[lane];
+              const int x = tile_x[start + lane], y = tile_y[start + lane];
               if (options.ground_truth || options.hit_ids) {
                 StoreGroundTruth(embree, path, x, y, options, &render);
               }
-              if (!path.hit.hit() && path.glass_passes < 2) {
-                centre_class(y, x) = static_cast<uint8_t>(path.glass_passes);
-              }
+              centre_class(y, x) = !path.hit.hit() && path.glass_passes < 2
+                                       ? static_cast<uint8_t>(path.glass_passes)
+                                       : kHitSomething;
             }
           });
+      counters->primary_rays += tile_x.size();
     }
-    counters->primary_rays += static_cast<size_t>(row_end - row_begin) * width;
-  }, /*grain=*/2);
+  }, /*grain=*/1);
   auto only_background = [&](int x, int y) {
     const uint8_t c = centre_class(y, x);
     if (c == kHitSomething) return false;
@@ -226,9 +249,15 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
     return y + 1 >= height || centre_class(y + 1, x) == c;
   };
 
-  // Pass 2: the stratified samples of every other pixel.
+  // Pass 2: the stratified samples of every other pixel. Sample s of a pixel lies in the cell
+  // (s % n, s / n) of its n x n grid.
   std::vector<uint64_t> sample_mix(static_cast<size_t>(samples));
-  for (int s = 0; s < samples; ++s) sample_mix[s] = render_random::Mix(static_cast<uint64_t>(s));
+  std::vector<int> cell_x(static_cast<size_t>(samples)), cell_y(static_cast<size_t>(samples));
+  for (int s = 0; s < samples; ++s) {
+    sample_mix[s] = render_random::Mix(static_cast<uint64_t>(s));
+    cell_x[s] = s % n;
+    cell_y[s] = s / n;
+  }
   ParallelForRange(0, static_cast<size_t>(height), [&](size_t row_begin, size_t row_end) {
     size_t shadow_rays = 0, primary_rays = 0;
     std::vector<int> sampled;
@@ -242,6 +271,7 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
         if (only_background(x, y)) {
           out[x] = static_cast<float>(options.sensor.gain_dn * background_radiance[centre_class(y, x)]);
         } else {
+          out[x] = 0.0f;
           sampled.push_back(x);
         }
       }
@@ -251,26 +281,36 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
             render_random::Hash(camera_seed, static_cast<uint64_t>(y) * width + sampled[p]);
       }
       const int count = static_cast<int>(sampled.size()) * samples;
-      // Stratified jittered samples: sample s of pixel x at cell (s % n, s / n).
+      // TraceInPackets makes and finishes the rays in order: (pixel, sample) counters instead
+      // of divisions.
+      size_t ray_pixel = 0, done_pixel = 0;
+      int ray_sample = 0, done_sample = 0;
       TraceInPackets(
           embree, tracer, from, count,
-          [&](int i, Eigen::Vector3d* direction) {
-            const size_t p = static_cast<size_t>(i / samples);
-            const int x = sampled[p], s = i % samples;
+          [&](int /*i*/, Eigen::Vector3d* direction) {
+            const size_t p = ray_pixel;
+            const int x = sampled[p], s = ray_sample;
+            if (++ray_sample == samples) {
+              ray_sample = 0;
+              ++ray_pixel;
+            }
             // = Hash(camera_seed, pixel, s) = Mix(Hash(camera_seed, pixel) ^ Mix(s)).
             const uint64_t key = render_random::Mix(pixel_keys[p] ^ sample_mix[s]);
             const double jx = render_random::UnitDouble(render_random::Mix(key));
             const double jy = render_random::UnitDouble(render_random::Mix(key + 1));
-            *direction = direction_at(x - 0.5 + (s % n + jx) * inverse_n,
-                                      y - 0.5 + (s / n + jy) * inverse_n);
+            *direction = direction_at(x - 0.5 + (cell_x[s] + jx) * inverse_n,
+                                      y - 0.5 + (cell_y[s] + jy) * inverse_n);
           },
-          [&](int start, int lanes, const PathHit* paths) {
+          [&](int /*start*/, int lanes, const PathHit* paths) {
             // Shadow rays of the packet's hits in 16-ray packets, one per light.
             double radiance[kPacketSize];
             tracer.RadianceBatch(paths, lanes, radiance, &shadow_rays);
             for (int lane = 0; lane < lanes; ++lane) {
-              out[sampled[static_cast<size_t>((start + lane) / samples)]] +=
-                  static_cast<float>(gain * radiance[lane]);
+              out[sampled[done_pixel]] += static_cast<float>(gain * radiance[lane]);
+              if (++done_sample == samples) {
+                done_sample = 0;
+                ++done_pixel;
+              }
             }
           });
       primary_rays += static_cast<size_t>(count);

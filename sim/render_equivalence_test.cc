@@ -5,10 +5,12 @@
 //     constants and batched pattern lookups): bit-identical, over random points and normals;
 //   - a single-ray renderer (SceneTracer::Trace and Radiance per sample, the same pixel-centre
 //     classification and jittered samples as sim/render.cc): the packet renderer's noise-free
-//     signal of the demo scene on every camera of a scaled-down lab rig equals it.
+//     signal and ground truth (depth, mask) of the demo scene on every camera of a
+//     scaled-down lab rig equal it.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -162,8 +164,10 @@ Rig ScaledLabRig(int factor) {
 
 // A camera's noise-free signal by single rays: the pixel-centre classification and the
 // stratified, jittered samples of sim/render.cc, each traced and shaded on its own.
-cv::Mat1f ReferenceSignal(const SceneTracer& tracer,
-                          const RigCamera& camera, const RenderOptions& options) {
+// Also the ground truth of the pixel-centre rays: depth (NaN = no hit) and foreground mask.
+cv::Mat1f ReferenceSignal(const SceneTracer& tracer, const EmbreeScene& embree,
+                          const RigCamera& camera, const RenderOptions& options,
+                          cv::Mat1f* depth, cv::Mat1b* mask) {
   const CameraRayTable table(camera.Pinhole(), options.ray_table_spacing_px);
   const Eigen::Matrix3d world_from_cam =
       camera.cam_from_world.rotation.inverse().toRotationMatrix();
@@ -176,10 +180,16 @@ cv::Mat1f ReferenceSignal(const SceneTracer& tracer,
   const uint64_t camera_seed =
       render_random::Hash(options.seed, options.frame_index, camera.id);
   cv::Mat1i centre_class(height, width, 255);
+  *depth = cv::Mat1f(height, width, std::numeric_limits<float>::quiet_NaN());
+  *mask = cv::Mat1b(height, width, uint8_t{0});
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       const PathHit path = tracer.Trace(center, direction_at(x, y), true);
       if (!path.hit.hit() && path.glass_passes < 2) centre_class(y, x) = path.glass_passes;
+      if (path.hit.hit()) {
+        (*depth)(y, x) = static_cast<float>(path.depth_m);
+        (*mask)(y, x) = embree.Identify(path.hit).foreground ? 255 : 0;
+      }
     }
   }
   auto only_background = [&](int x, int y) {
@@ -229,14 +239,22 @@ TEST(RenderEquivalenceTest, PacketRendererEqualsTheSingleRayReferenceOnEveryLabC
   const EmbreeScene embree(scene, &*rig.plate);
   const SceneTracer tracer(scene, embree, &*rig.plate);
   ASSERT_EQ(frameset.cameras.size(), rig.cameras.size());
-  size_t pixels = 0, equal = 0, lit = 0;
+  size_t pixels = 0, equal = 0, lit = 0, truth_equal = 0, foreground = 0;
   double max_difference = 0.0;
   for (size_t c = 0; c < rig.cameras.size(); ++c) {
-    const cv::Mat1f reference = ReferenceSignal(tracer, rig.cameras[c], options);
-    const cv::Mat1f& signal = frameset.cameras[c].signal_dn;
+    cv::Mat1f depth;
+    cv::Mat1b mask;
+    const cv::Mat1f reference =
+        ReferenceSignal(tracer, embree, rig.cameras[c], options, &depth, &mask);
+    const CameraRender& render = frameset.cameras[c];
+    const cv::Mat1f& signal = render.signal_dn;
     for (int y = 0; y < signal.rows; ++y) {
       for (int x = 0; x < signal.cols; ++x) {
         ++pixels;
+        const float d = render.depth_m(y, x);
+        truth_equal += (std::isnan(depth(y, x)) ? std::isnan(d) : d == depth(y, x)) &&
+                       render.mask.Row(y)[x] == mask(y, x);
+        foreground += mask(y, x) != 0;
         equal += signal(y, x) == reference(y, x);
         lit += reference(y, x) > 40.0f;
         max_difference = std::max(
@@ -250,6 +268,9 @@ TEST(RenderEquivalenceTest, PacketRendererEqualsTheSingleRayReferenceOnEveryLabC
   // Embree's packet and single-ray traversals agree on these rays, and the packet renderer
   // sums the same terms in the same order: the signal is bit-identical.
   EXPECT_EQ(equal, pixels) << "max difference " << max_difference << " DN";
+  // The ground truth (depth, mask) of the tiled pixel-centre pass equals the reference's.
+  EXPECT_EQ(truth_equal, pixels);
+  EXPECT_GT(foreground, pixels / 20);
   // The frames show the lit foot (not only the dark room).
   EXPECT_GT(lit, pixels / 20);
 }
