@@ -25,11 +25,18 @@ using deformer_internal::MlpLayers;
 using deformer_internal::MlpScratch;
 using deformer_internal::Vector;
 
-// Floors of the input standard deviation used for normalisation: a pose feature or beta that
-// hardly varies in the training data is not blown up (0.05 ~ a 0.1 rad rotation), nor a contact
-// label that is rarely set (scaled by at most 1 / 0.2 = 5).
-constexpr float kPoseShapeStdFloor = 0.05f;
+// Floors of the input standard deviation used for normalisation: a pose feature that hardly
+// varies in the training data is not blown up (0.05 ~ a 0.1 rad rotation), nor a contact label
+// that is rarely set (scaled by at most 1 / 0.2 = 5). Betas are in units of the population's
+// standard deviation already (the shape space is unit-variance), so they are never magnified:
+// one subject's per-session shape estimates differ by ~0.03, and with a floor of 0.05 another
+// subject 2 away entered the network at 40 (the demo of session 4: 2.5x too large offsets).
+constexpr float kPoseStdFloor = 0.05f;
+constexpr float kShapeStdFloor = 1.0f;
 constexpr float kContactStdFloor = 0.2f;
+// An input whose training spread is below this fraction of its floor carries no learnable
+// signal (one subject's betas, a joint that never moves): its first-layer weights are zeroed.
+constexpr double kUninformativeFraction = 0.25;
 // Columns per parallel chunk when evaluating the loss without gradients.
 constexpr int kEvalChunk = 128;
 
@@ -103,28 +110,14 @@ Split SplitByGroup(const DeformerDataset& data, const DeformerTrainOptions& opti
   return split;
 }
 
-// Zeroes the first-layer weights of inputs that are constant over the training columns: they
-// get no gradient, so their random initial weights would stay and turn an unseen value of the
-// input (another subject's betas) into noise in every prediction.
-int ZeroConstantInputWeights(const DeformerDataset& data, const std::vector<int>& columns,
-                             DeformerNetwork& network) {
-  const int ni = data.layout.input_size();
-  int zeroed = 0;
-  for (int i = 0; i < ni; ++i) {
-    const float first = data.inputs(i, columns[0]);
-    bool constant = true;
-    for (int c : columns) constant = constant && data.inputs(i, c) == first;
-    if (constant) {
-      network.layers()[0].weight.col(i).setZero();
-      ++zeroed;
-    }
-  }
-  return zeroed;
+float StdFloor(const DeformerLayout& layout, int input) {
+  if (input >= layout.contact_offset()) return kContactStdFloor;
+  return input >= layout.shape_offset() ? kShapeStdFloor : kPoseStdFloor;
 }
 
-// Mean and floored standard deviation of the training inputs: scale = 1 / std.
-void SetNormalization(const DeformerDataset& data, const std::vector<int>& columns,
-                      DeformerNetwork& network) {
+// Standard deviation of every input over the training columns.
+Eigen::VectorXd InputStd(const DeformerDataset& data, const std::vector<int>& columns,
+                         Eigen::VectorXd* mean) {
   const int ni = data.layout.input_size();
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(ni), sum_sq = Eigen::VectorXd::Zero(ni);
   for (int c : columns) {
@@ -133,13 +126,43 @@ void SetNormalization(const DeformerDataset& data, const std::vector<int>& colum
     sum_sq += x.cwiseAbs2();
   }
   const double n = static_cast<double>(columns.size());
+  *mean = sum / n;
+  return (sum_sq / n - mean->cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+}
+
+// Zeroes the first-layer weights of inputs that are constant, or nearly so (spread below
+// kUninformativeFraction of the floor), over the training columns: they get no (or a
+// negligible) gradient, so their random initial weights would stay and turn an unseen value of
+// the input (another subject's betas) into noise in every prediction. Returns those inputs;
+// their rows of the prepared training inputs are zeroed too, so the weights stay 0.
+std::vector<int> ZeroUninformativeInputWeights(const DeformerDataset& data,
+                                               const std::vector<int>& columns,
+                                               DeformerNetwork& network) {
+  Eigen::VectorXd mean;
+  const Eigen::VectorXd std_dev = InputStd(data, columns, &mean);
+  std::vector<int> zeroed;
+  for (int i = 0; i < data.layout.input_size(); ++i) {
+    const float first = data.inputs(i, columns[0]);
+    bool constant = true;
+    for (int c : columns) constant = constant && data.inputs(i, c) == first;
+    if (constant || std_dev[i] < kUninformativeFraction * StdFloor(data.layout, i)) {
+      network.layers()[0].weight.col(i).setZero();
+      zeroed.push_back(i);
+    }
+  }
+  return zeroed;
+}
+
+// Mean and floored standard deviation of the training inputs: scale = 1 / std.
+void SetNormalization(const DeformerDataset& data, const std::vector<int>& columns,
+                      DeformerNetwork& network) {
+  Eigen::VectorXd mean;
+  const Eigen::VectorXd std_dev = InputStd(data, columns, &mean);
+  const int ni = data.layout.input_size();
   Eigen::VectorXf shift(ni), scale(ni);
   for (int i = 0; i < ni; ++i) {
-    const double mean = sum[i] / n;
-    const double std_dev = std::sqrt(std::max(0.0, sum_sq[i] / n - mean * mean));
-    const float floor = i >= data.layout.contact_offset() ? kContactStdFloor : kPoseShapeStdFloor;
-    shift[i] = static_cast<float>(mean);
-    scale[i] = 1.0f / std::max(static_cast<float>(std_dev), floor);
+    shift[i] = static_cast<float>(mean[i]);
+    scale[i] = 1.0f / std::max(static_cast<float>(std_dev[i]), StdFloor(data.layout, i));
   }
   network.set_input_normalization(shift, scale);
 }
@@ -393,23 +416,24 @@ DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
   }
   if (dataset.num_samples() == 0) throw InvalidArgument("TrainDeformer: the dataset is empty");
   const Split split = SplitByGroup(dataset, options);
-  int zeroed_inputs = 0;
+  std::vector<int> zeroed_inputs;
   if (options.normalize_inputs) {
     SetNormalization(dataset, split.train, network);
-    zeroed_inputs = ZeroConstantInputWeights(dataset, split.train, network);
+    zeroed_inputs = ZeroUninformativeInputWeights(dataset, split.train, network);
   }
 
   DeformerTrainSummary summary;
   summary.train_samples = static_cast<int>(split.train.size());
   summary.validation_samples = static_cast<int>(split.validation.size());
   summary.validation_groups = split.validation_groups;
-  summary.constant_inputs = zeroed_inputs;
+  summary.constant_inputs = static_cast<int>(zeroed_inputs.size());
   summary.batch_size = EffectiveBatchSize(options, summary.train_samples);
   const double scale = network.output_scale_m();
   tbb::task_arena arena(options.threads > 0 ? options.threads : NumThreads());
   arena.execute([&] {
-    const Prepared train = Prepare(dataset, split.train, network);
+    Prepared train = Prepare(dataset, split.train, network);
     const Prepared validation = Prepare(dataset, split.validation, network);
+    for (int i : zeroed_inputs) train.x.row(i).setZero();  // no gradient: the weights stay 0
     Trainer trainer(options, network, train);
     MlpLayers<float> best = trainer.mlp();
     double best_criterion = std::numeric_limits<double>::infinity();

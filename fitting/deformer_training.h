@@ -77,7 +77,8 @@ struct DeformerTrainSummary {
   int train_samples = 0;
   int validation_samples = 0;
   std::vector<std::string> validation_groups;  // names of the held-out groups
-  int constant_inputs = 0;  // inputs constant over the training split (first-layer weights 0)
+  int constant_inputs = 0;  // inputs constant or nearly so over the training split (spread
+                            // below a quarter of the normalisation floor): first-layer weights 0
   int batch_size = 0;       // the minibatch size used (options.batch_size or smaller)
 
   std::string BriefReport() const;
@@ -90,10 +91,13 @@ struct DeformerTrainSummary {
 // Refuses (InvalidArgument naming the dataset's groups and the counts) to train without
 // held-out samples unless options.allow_no_validation: a network that only follows its
 // training loss memorises a small set. With one group, the last validation_fraction of its
-// samples (a contiguous block of frames, dataset order) is held out. The first-layer weights
-// of inputs that are constant over the training split (e.g. the betas of a single subject, a
-// contact label never set) are zeroed: they cannot be learnt from the data and would only
-// carry the initialisation's noise into predictions for other inputs.
+// samples (a contiguous block of frames, dataset order) is held out. Inputs are normalised by
+// their training mean and standard deviation, floored (pose 0.05, betas 1: they are
+// unit-variance over the population, contact 0.2). The first-layer weights of inputs that are
+// constant, or spread less than a quarter of their floor, over the training split (the betas of
+// a single subject, whose per-session estimates differ by a few hundredths; a contact label
+// never set) are zeroed and stay 0: they cannot be learnt from the data and would only carry
+// the initialisation's noise into predictions for other inputs.
 DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
                                    const DeformerTrainOptions& options, DeformerNetwork& network,
                                    ProgressReporter* progress = nullptr);

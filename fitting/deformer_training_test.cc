@@ -256,6 +256,37 @@ TEST(DeformerTraining, InputsConstantInTrainingDoNotChangePredictions) {
   EXPECT_GT(offsets.cwiseAbs().maxCoeff(), 1e-4f);
 }
 
+// One subject's betas are not exactly constant over its sessions (each session estimates the
+// shape anew: a few hundredths apart). They are normalised with the population's standard
+// deviation (1) instead of their own, and, spread less than a quarter of it, get zero weights
+// that stay 0 through training: another subject 2 away changes no prediction. (Session 4's
+// demo normalised them by 0.05: the other subject entered at 40 and got 2.5x offsets.)
+TEST(DeformerTraining, NearlyConstantBetasDoNotChangePredictions) {
+  DeformerDataset data = SmallDataset();
+  const int beta_row = 4 * data.layout.num_joints;
+  for (int c = 0; c < data.num_samples(); ++c) {
+    data.inputs(beta_row, c) = 0.3f + 0.03f * static_cast<float>(data.groups[c] % 3);
+    data.inputs(beta_row + 1, c) = -0.2f - 0.02f * static_cast<float>(data.groups[c] % 2);
+  }
+  DeformerTrainOptions options = FastOptions();
+  options.max_epochs = 20;
+  DeformerNetwork net(data.layout, SmallArchitecture(), 3);
+  const DeformerTrainSummary summary = TrainDeformer(data, options, net);
+  EXPECT_GE(summary.constant_inputs, 2);
+  EXPECT_EQ(net.input_scale()[beta_row], 1.0f);  // floored at the population's 1
+  EXPECT_EQ(net.layers()[0].weight.col(beta_row).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_EQ(net.layers()[0].weight.col(beta_row + 1).cwiseAbs().maxCoeff(), 0.0f);
+  Eigen::MatrixXf inputs = data.inputs.leftCols(8);
+  Eigen::MatrixXf offsets(data.layout.output_size(), 8), other(data.layout.output_size(), 8);
+  DeformerWorkspace workspace;
+  net.Predict(inputs, offsets, workspace);
+  inputs.row(beta_row).setConstant(2.3f);
+  inputs.row(beta_row + 1).setConstant(-1.5f);
+  net.Predict(inputs, other, workspace);
+  EXPECT_EQ((offsets - other).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_GT(offsets.cwiseAbs().maxCoeff(), 1e-4f);
+}
+
 // Decoupled weight decay shrinks the weights against the same run without it; a small training
 // split gets smaller minibatches (at least min_batches_per_epoch Adam steps per epoch, >= 8).
 TEST(DeformerTraining, WeightDecayShrinksWeightsAndSmallSetsGetSmallBatches) {
