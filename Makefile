@@ -58,16 +58,18 @@ fuzz: deps
 
 # CI variants: build only what runs. The test executables of a label are the ctest names
 # with '/' replaced by '_' (cmake/FootscanHelpers.cmake).
-# ThreadSanitizer: the recorder's tests (label capture) and the batch executor's (pipeline, but
-# not the Slurm test: its tasks run as Slurm jobs, outside the test process). Suppressions name
-# third-party internals only (tools/ci/tsan-suppressions.txt); FOOTSCAN_TEST_TIME_SCALE divides
-# the simulated rigs' rates and multiplies the tests' deadlines (core/test_time_scale.h), the
-# pass criteria stay (docs/reliability-tsan-fuzz.md).
+# ThreadSanitizer: the recorder's tests (label capture). TSAN_LABEL='capture|pipeline' adds the
+# batch executor's (not the Slurm test: its tasks run as Slurm jobs, outside the test process);
+# that needs the whole project under TSan and core/parallel.h's TSan annotations for oneTBB,
+# whose uninstrumented scheduler makes every parallel loop a false race
+# (docs/reliability-tsan-fuzz.md). Suppressions name third-party internals only
+# (tools/ci/tsan-suppressions.txt); FOOTSCAN_TEST_TIME_SCALE divides the simulated rigs' rates
+# and multiplies the tests' deadlines (core/test_time_scale.h), the pass criteria stay.
 # Left out, measured here at load average 22-27: the in-process fake GigE cameras (Aravis,
 # recorder_aravis_test and the two fake-camera cases of recorder_faults_test) do not answer
 # GVCP commands within Aravis' retries (2.5-5 s) at TSan speed, so the driver declares a live
 # camera lost: a timing failure of the emulation, not a race. They run in make test and ASan.
-TSAN_LABEL ?= capture|pipeline
+TSAN_LABEL ?= capture
 TSAN_EXCLUDE ?= ^(pipeline/batch_slurm_test|capture/recorder_aravis_test)$$
 TSAN_GTEST_FILTER ?= -RecorderFaultsTest.AFakeGigECamera*:RecorderFaultsTest.LostPackets*
 TSAN_TIME_SCALE ?= 10
