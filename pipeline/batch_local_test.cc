@@ -7,6 +7,7 @@
 
 #include <regex>
 
+#include "core/test_time_scale.h"
 #include "pipeline/batch_test_util.h"
 
 namespace footscan {
@@ -55,7 +56,7 @@ TEST_F(BatchLocalTest, KilledAndRestartedRunEqualsUninterruptedRun) {
 
   // Killed after its first frame record, then restarted.
   const pid_t pid = SpawnChild({"batch", plan_b.string(), "--quiet"}, dir_ / "b1.log");
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  const auto deadline = std::chrono::steady_clock::now() + ScaledBudget(std::chrono::seconds(120));
   while (!AnyFrameRecord(dir_ / "out-b") && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
