@@ -8,7 +8,7 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build ccache pkg-config git
-  clang libclang-rt-14-dev llvm
+  clang libclang-rt-14-dev llvm lld
   # core
   libeigen3-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libcli11-dev libtbb-dev
   libopenmesh-dev libzip-dev zlib1g-dev
