@@ -3,7 +3,7 @@
 #   make test    install, build, prepare the test environment, run every test
 # Others: make build | deps | asan | tsan | fuzz | bench | format | clean
 #   make asan    every test under AddressSanitizer + UndefinedBehaviorSanitizer (build/asan, clang)
-#   make tsan    the capture tests (recorder, sessions) under ThreadSanitizer (build/tsan)
+#   make tsan    the capture and batch executor tests under ThreadSanitizer (build/tsan)
 #   make fuzz    builds the libFuzzer targets (build/asan) and runs each for FUZZ_SECONDS
 # CI (.ci/run) calls make test, then ci-asan, ci-tsan and ci-fuzz: the same jobs building only
 # the targets they run. docs/reliability.md describes them.
@@ -47,7 +47,7 @@ tsan: deps
 	cmake --preset tsan
 	cmake --build build/tsan -j$(JOBS)
 	tools/setup-test-env.sh
-	ctest --test-dir build/tsan -L 'capture' --output-on-failure --timeout 1800
+	$(TSAN_ENV) ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' --output-on-failure --timeout 1800
 
 FUZZ_SECONDS ?= 20
 # The fuzz preset is the asan build (build/asan): after `make asan` only the run is left.
@@ -58,7 +58,24 @@ fuzz: deps
 
 # CI variants: build only what runs. The test executables of a label are the ctest names
 # with '/' replaced by '_' (cmake/FootscanHelpers.cmake).
+# ThreadSanitizer: the recorder's tests (label capture). TSAN_LABEL='capture|pipeline' adds the
+# batch executor's (not the Slurm test: its tasks run as Slurm jobs, outside the test process);
+# that needs the whole project under TSan and core/parallel.h's TSan annotations for oneTBB,
+# whose uninstrumented scheduler makes every parallel loop a false race
+# (docs/reliability-tsan-fuzz.md). Suppressions name third-party internals only
+# (tools/ci/tsan-suppressions.txt); FOOTSCAN_TEST_TIME_SCALE divides the simulated rigs' rates
+# and multiplies the tests' deadlines (core/test_time_scale.h), the pass criteria stay.
+# Left out, measured here at load average 22-27: the in-process fake GigE cameras (Aravis,
+# recorder_aravis_test and the two fake-camera cases of recorder_faults_test) do not answer
+# GVCP commands within Aravis' retries (2.5-5 s) at TSan speed, so the driver declares a live
+# camera lost: a timing failure of the emulation, not a race. They run in make test and ASan.
 TSAN_LABEL ?= capture
+TSAN_EXCLUDE ?= ^(pipeline/batch_slurm_test|capture/recorder_aravis_test)$$
+TSAN_GTEST_FILTER ?= -RecorderFaultsTest.AFakeGigECamera*:RecorderFaultsTest.LostPackets*
+TSAN_TIME_SCALE ?= 10
+TSAN_ENV = G_SLICE=always-malloc FOOTSCAN_TEST_TIME_SCALE=$(TSAN_TIME_SCALE) \
+    GTEST_FILTER='$(TSAN_GTEST_FILTER)' \
+    TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tools/ci/tsan-suppressions.txt"
 # ASan+UBSan (build/asan, clang): the whole suite but the labels browser (node and chromium
 # drive the viewer's page; the C++ behind it runs in the viewer tests) and slurm (its tasks run
 # as Slurm jobs outside the test; the same batch code runs in pipeline/batch_local_test): both
@@ -75,17 +92,12 @@ ci-asan: deps
 	tools/setup-test-env.sh
 	$(ASAN_ENV) ctest --test-dir build/asan -L '$(ASAN_LABELS)' -LE '$(ASAN_EXCLUDE_LABELS)' -j$(JOBS) --output-on-failure --timeout 1800
 
-# Left out of the TSan job, with the reason (docs/reliability.md): recorder_aravis_test runs
-# four in-process fake GigE cameras whose 25 Hz frame clocks fall behind at TSan speed (7 of 20
-# framesets), a timing failure, not a race; it runs in make test and under ASan.
-TSAN_EXCLUDE ?= ^capture/recorder_aravis_test$$
 ci-tsan: deps
 	cmake --preset tsan
 	cmake --build build/tsan -j$(JOBS) --target \
 	    $$(ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
 	tools/setup-test-env.sh
-	G_SLICE=always-malloc TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tools/ci/tsan-suppressions.txt" \
-	    ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' --output-on-failure --timeout 1800
+	$(TSAN_ENV) ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' --output-on-failure --timeout 1800
 
 # CI's fuzz run: every target whose reader needs no more than core, drivers, capture and the
 # few calib/fitting sources compiled into the fuzz helpers (the asan build of ci-asan has
