@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace footscan {
 
@@ -27,6 +28,14 @@ SceneTracer::SceneTracer(const Scene& scene, const EmbreeScene& embree, const Gl
     const Eigen::Vector3d normal = plate_->normal.normalized();
     plate_down_ = {-normal.x(), -normal.y(), -normal.z(), plate_->thickness_m - plate_->offset_m,
                    plate_->thickness_m};
+    for (auto [params, slab] : {std::pair{&plate_up_, &slab_up_}, {&plate_down_, &slab_down_}}) {
+      const double* plate_params = params->data();
+      const double inverse_norm = 1.0 / std::sqrt(internal::Dot3(plate_params, plate_params));
+      for (int i = 0; i < 3; ++i) slab->normal[i] = plate_params[i] * inverse_norm;
+      slab->bottom = plate_params[3] - plate_params[4];
+      slab->thickness = plate_params[4];
+    }
+    eta_into_glass_ = 1.0 / plate_->refractive_index;
   }
   if (plate_ != nullptr) {
     const double bottom = plate_->offset_m - plate_->thickness_m;
@@ -97,11 +106,27 @@ SceneTracer::GlassOrigin SceneTracer::PrepareGlassOrigin(const Eigen::Vector3d& 
 
 bool SceneTracer::PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                             Eigen::Vector3d* exit, Eigen::Vector3d* direction_out) const {
-  const auto& params = plate_->normal.dot(direction) > 0.0 ? plate_up_ : plate_down_;
-  return RefractThroughPlate(params.data(), plate_->refractive_index, origin.data(),
-                             direction.data(), exit->data(),
-                             direction_out->data()) == ProjectionStatus::kOk &&
-         InsideOutline(*exit);
+  // calib's RefractThroughPlate from its point-dependent part on, operation for operation.
+  const SlabConstants& slab = plate_->normal.dot(direction) > 0.0 ? slab_up_ : slab_down_;
+  const double* o = origin.data();
+  const double* d = direction.data();
+  const double inverse_length = 1.0 / std::sqrt(internal::Dot3(d, d));
+  const double d_air[3] = {d[0] * inverse_length, d[1] * inverse_length, d[2] * inverse_length};
+  const double gap = slab.bottom - internal::Dot3(slab.normal, o);
+  if (!(gap > 0.0)) return false;
+  const double cos_air = internal::Dot3(slab.normal, d_air);
+  if (!(cos_air > 0.0)) return false;
+  double d_glass[3];
+  if (!internal::Refract(d_air, slab.normal, eta_into_glass_, d_glass)) return false;
+  if (!internal::Refract(d_glass, slab.normal, plate_->refractive_index,
+                         direction_out->data())) {
+    return false;
+  }
+  const double s_air = gap / cos_air;
+  const double s_glass = slab.thickness / internal::Dot3(slab.normal, d_glass);
+  double* top = exit->data();
+  for (int i = 0; i < 3; ++i) top[i] = o[i] + s_air * d_air[i] + s_glass * d_glass[i];
+  return InsideOutline(*exit);
 }
 
 double SceneTracer::GlassEntry(const Eigen::Vector3d& origin,

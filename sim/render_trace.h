@@ -114,6 +114,15 @@ class SceneTracer {
   double reach_below_m_ = 0.0;         // depth below the glass bottom that rays can hit
   std::array<double, kPlateNumParams> plate_up_{};    // the plate as given (normal up)
   std::array<double, kPlateNumParams> plate_down_{};  // the same slab seen from above
+  // RefractThroughPlate's per-call constants of plate_up_ / plate_down_ (its unit normal and
+  // bottom offset, computed as it computes them), so PassGlass does not redo them per ray.
+  struct SlabConstants {
+    double normal[3] = {0.0, 0.0, 1.0};
+    double bottom = 0.0;
+    double thickness = 0.0;
+  };
+  SlabConstants slab_up_, slab_down_;
+  double eta_into_glass_ = 1.0;  // 1 / refractive index
 };
 
 }  // namespace footscan
