@@ -227,7 +227,7 @@ BENCHMARK(BM_Recorder12Cameras)->Arg(60)->Arg(30)->Iterations(1)->UseManualTime(
 // The same with one writer thread, and with one writer thread whose periodic fdatasyncs are
 // inline (the writer before 2026-12-13), to compare them in one run.
 void BM_Recorder12CamerasOneWriter(benchmark::State& state) { RunRecorder12Cameras(state, true, 1); }
-BENCHMARK(BM_Recorder12CamerasOneWriter)->Arg(60)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_Recorder12CamerasOneWriter)->Arg(60)->Arg(30)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 void BM_Recorder12CamerasInlineSync(benchmark::State& state) { RunRecorder12Cameras(state, false, 1); }
 BENCHMARK(BM_Recorder12CamerasInlineSync)->Arg(60)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
