@@ -83,7 +83,9 @@ TSAN_ENV = G_SLICE=always-malloc FOOTSCAN_TEST_TIME_SCALE=$(TSAN_TIME_SCALE) \
 # in CMakeLists.txt). docs/reliability-asan.md: findings, timings, why these options.
 ASAN_LABELS ?= .
 ASAN_EXCLUDE_LABELS ?= ^(browser|slurm)$$
-ASAN_ENV = ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=0" \
+# malloc_context_size and quarantine_size_mb: shorter allocation stacks in reports, freed memory
+# poisoned for the last 32 MiB of frees (default 256): calib/calibrate_images_test 14.4 -> 11.2 s CPU.
+ASAN_ENV = ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=0:malloc_context_size=8:quarantine_size_mb=32" \
     UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 ci-asan: deps
 	cmake --preset asan
