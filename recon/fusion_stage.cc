@@ -14,6 +14,7 @@ namespace footscan {
 
 void FusionOptions::Check() const {
   tsdf.Check();
+  contact.Check();
   OptionChecker("FusionOptions")
       .That("mesh_step_voxels", mesh_step_voxels, mesh_step_voxels == 1 || mesh_step_voxels == 2,
             "must be 1 or 2");
@@ -37,8 +38,8 @@ std::string FusionSummary::BriefReport() const {
 }
 
 std::string FusionSummary::FullReport() const {
-  return fmt::format("{}\n  {}\n  {}, {} triangles skipped, {} cut and {} removed at the cap\n  {}",
-                     BriefReport(), tsdf.BriefReport(), marching.BriefReport(), skipped_faces,
+  return fmt::format("{}\n  {}\n  {}\n  {}, {} triangles skipped, {} cut and {} removed at the cap\n  {}",
+                     BriefReport(), tsdf.BriefReport(), contact.BriefReport(), marching.BriefReport(), skipped_faces,
                      cut_faces, removed_above_cap, cleanup.BriefReport());
 }
 
@@ -77,6 +78,12 @@ FusionResult FuseDepthMaps(const Rig& rig, const std::vector<DepthMap>& depth_ma
     fused.volume = DownsampleTsdf(fused.volume, options.tsdf.glass_floor);
     s.tsdf.seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_down).count();
+  }
+  if (options.tsdf.glass_floor) {
+    const auto t_contact = std::chrono::steady_clock::now();
+    s.contact = ApplyGlassContact(depth_maps, options.contact, fused.volume);
+    s.tsdf.seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_contact).count();
   }
   IsoSurface surface = ExtractIsoSurface(fused.volume, options.marching);
   fused.volume = TsdfVolume();  // release the volume before meshing

@@ -17,6 +17,7 @@
 #include "calib/rig.h"
 #include "core/mesh.h"
 #include "recon/depth_map.h"
+#include "recon/glass_contact.h"
 #include "recon/marching_cubes.h"
 #include "recon/mesh_cleanup.h"
 #include "recon/tsdf.h"
@@ -27,6 +28,8 @@ struct FusionOptions {
   TsdfOptions tsdf;                // voxel size, band, scan volume
   int mesh_step_voxels = 2;        // mesh the field on every voxel (1) or a 2x coarser lattice
                                    // (2: 4x fewer triangles, decimation 6x faster), {1, 2}
+  GlassContactOptions contact;     // the surface exactly on the glass where the cameras under
+                                   // it see the sole touch it (with tsdf.glass_floor only)
   MarchingCubesOptions marching;   // weight below which a voxel counts as unobserved
   MeshCleanupOptions cleanup;      // components, holes, decimation, glass clamp
   double cap_height_m = std::numeric_limits<double>::quiet_NaN();  // cut the mesh at this
@@ -38,6 +41,7 @@ struct FusionOptions {
 struct FusionSummary {
   size_t num_depth_maps = 0;
   TsdfSummary tsdf;
+  GlassContactSummary contact;
   MarchingCubesSummary marching;
   size_t skipped_faces = 0;  // marching triangles OpenMesh could not add (non-manifold)
   size_t cut_faces = 0;      // triangles split by the cap plane (0 without a cap)

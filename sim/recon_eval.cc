@@ -100,6 +100,30 @@ std::vector<double> ScanHeights(const MeshDistanceQuery& scan,
   return heights;
 }
 
+// The x-y distance of each contact vertex from the contact rim: to the nearest fine vertex
+// below kRimVertexMaxZ that is not in contact (the sole lifting off; vertices higher up would
+// include the dorsum, whose x-y projection covers the contact patches). Brute force in
+// parallel: a few thousand contact vertices against the low part of the sole.
+std::vector<double> RimDistances(const TruthFrameset& truth) {
+  constexpr double kRimVertexMaxZ = 0.003;
+  std::vector<Eigen::Vector2d> contact, free;
+  for (size_t v = 0; v < truth.fine_contact.size(); ++v) {
+    const Eigen::Vector3d p = truth.fine_vertices.row(static_cast<Eigen::Index>(v));
+    if (truth.fine_contact[v]) {
+      contact.push_back(p.head<2>());
+    } else if (p.z() < kRimVertexMaxZ) {
+      free.push_back(p.head<2>());
+    }
+  }
+  std::vector<double> distance(contact.size(), std::numeric_limits<double>::infinity());
+  ParallelFor(0, contact.size(), [&](size_t i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector2d& q : free) best = std::min(best, (q - contact[i]).squaredNorm());
+    distance[i] = std::sqrt(best);
+  }, 64);
+  return distance;
+}
+
 // Linear interpolation between order statistics (NumPy's default percentile).
 double Percentile(std::vector<double> values, double p) {
   if (values.empty()) return 0.0;
@@ -181,6 +205,34 @@ std::vector<HeightBandStats> HeightBands(const std::vector<const FrameEvalSample
   return bands;
 }
 
+// Contact heights of every frame split by distance from the rim (the first frame's bands).
+std::vector<RimBandStats> RimBands(const std::vector<const FrameEvalSamples*>& frames) {
+  std::vector<RimBandStats> bands;
+  if (frames.empty() || frames.front()->rim_bands_m.size() < 2) return bands;
+  const std::vector<double>& edges = frames.front()->rim_bands_m;
+  for (size_t b = 0; b + 1 < edges.size(); ++b) {
+    std::vector<double> signed_z, abs_z;
+    for (const FrameEvalSamples* frame : frames) {
+      for (size_t i = 0; i < frame->contact_rim_distance.size(); ++i) {
+        const double r = frame->contact_rim_distance[i];
+        if (r >= edges[b] && r < edges[b + 1]) {
+          signed_z.push_back(frame->contact_height[i]);
+          abs_z.push_back(std::abs(frame->contact_height[i]));
+        }
+      }
+    }
+    RimBandStats band;
+    band.rim_min_mm = 1e3 * edges[b];
+    band.rim_max_mm = 1e3 * edges[b + 1];
+    band.num_vertices = abs_z.size();
+    band.height_median_mm = 1e3 * Percentile(abs_z, 0.5);
+    band.height_p95_mm = 1e3 * Percentile(abs_z, 0.95);
+    band.height_mean_mm = 1e3 * Mean(signed_z);
+    bands.push_back(band);
+  }
+  return bands;
+}
+
 }  // namespace
 
 void ReconEvalOptions::Check() const {
@@ -196,6 +248,11 @@ void ReconEvalOptions::Check() const {
                  std::is_sorted(height_bands_m.begin(), height_bands_m.end(),
                                 std::less_equal<double>()),
              "must be empty or at least 2 strictly increasing heights");
+  check.That("rim_bands_m", rim_bands_m.size(),
+             rim_bands_m.size() != 1 &&
+                 std::is_sorted(rim_bands_m.begin(), rim_bands_m.end(),
+                                std::less_equal<double>()),
+             "must be empty or at least 2 strictly increasing distances");
 }
 
 double FootTopHeight(const TruthFrameset& truth) {
@@ -259,6 +316,8 @@ FrameEvalSamples EvaluateScan(const TriMesh& scan, const TruthFrameset& truth,
     if (truth.fine_contact[v]) contact.push_back(truth.fine_vertices.row(static_cast<Eigen::Index>(v)));
   }
   result.contact_height = ScanHeights(scan_surface, contact);
+  result.contact_rim_distance = RimDistances(truth);
+  result.rim_bands_m = options.rim_bands_m;
   return result;
 }
 
@@ -288,6 +347,7 @@ ReconEvalStats ReconEvalStats::From(const std::vector<const FrameEvalSamples*>& 
   stats.contact_height_max_mm = 1e3 * Percentile(abs_height, 1.0);
   stats.contact_height_mean_mm = 1e3 * Mean(height);
   stats.height_bands = HeightBands(frames);
+  stats.rim_bands = RimBands(frames);
   return stats;
 }
 
@@ -303,6 +363,19 @@ nlohmann::json BandsJson(const std::vector<HeightBandStats>& bands) {
                     {"accuracy_median_mm", b.accuracy_median_mm},
                     {"accuracy_p95_mm", b.accuracy_p95_mm},
                     {"completeness", b.completeness}});
+  }
+  return list;
+}
+
+nlohmann::json RimBandsJson(const std::vector<RimBandStats>& bands) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const RimBandStats& b : bands) {
+    list.push_back({{"rim_min_mm", b.rim_min_mm},
+                    {"rim_max_mm", b.rim_max_mm},
+                    {"num_vertices", b.num_vertices},
+                    {"height_median_mm", b.height_median_mm},
+                    {"height_p95_mm", b.height_p95_mm},
+                    {"height_mean_mm", b.height_mean_mm}});
   }
   return list;
 }
@@ -324,7 +397,8 @@ nlohmann::json ReconEvalStats::ToJson() const {
           {"contact_height_p95_mm", contact_height_p95_mm},
           {"contact_height_max_mm", contact_height_max_mm},
           {"contact_height_mean_mm", contact_height_mean_mm},
-          {"height_bands", BandsJson(height_bands)}};
+          {"height_bands", BandsJson(height_bands)},
+          {"contact_rim_bands", RimBandsJson(rim_bands)}};
 }
 
 nlohmann::json ReconEval::ToJson() const {
@@ -369,6 +443,16 @@ std::string ReconEval::Report() const {
       text += fmt::format("{:>7.0f} - {:>7.0f}  {:>9} {:>10.3f} {:>10.3f}  {:>9} {:>9.2f}\n",
                           b.z_min_mm, b.z_max_mm, b.num_scan_samples, b.accuracy_median_mm,
                           b.accuracy_p95_mm, b.num_truth_samples, 100.0 * b.completeness);
+    }
+  }
+  if (!overall.rim_bands.empty() && overall.num_contact_vertices > 0) {
+    text += fmt::format("\nContact height by distance from the contact rim (x-y, to the nearest "
+                        "true vertex lifting off):\n{:>17}  {:>9} {:>10} {:>10} {:>10}\n",
+                        "rim mm", "vertices", "|z| med", "|z| p95", "mean z");
+    for (const RimBandStats& b : overall.rim_bands) {
+      text += fmt::format("{:>7.0f} - {:>7.0f}  {:>9} {:>10.3f} {:>10.3f} {:>10.3f}\n", b.rim_min_mm,
+                          b.rim_max_mm, b.num_vertices, b.height_median_mm, b.height_p95_mm,
+                          b.height_mean_mm);
     }
   }
   if (num_failed_frames > 0) text += fmt::format("{} frames failed to reconstruct\n", num_failed_frames);

@@ -14,6 +14,9 @@
 //                 up from below the glass finds the scan's lowest surface (where it finds none,
 //                 the scan point closest to the vertex); median, 95th percentile and max of |z|
 //                 and the mean signed z, mm. Distances are exact (recon/mesh_distance.h).
+//                 Broken down by each contact vertex's distance from the contact rim (in x-y,
+//                 to the nearest fine vertex near the glass that is not in contact): where the
+//                 sole lifts off, the error is largest.
 //   band          only the foot is measured: scan and true-surface samples up to a height, by
 //                 default per frame the lowest point of the true foot's leg cut (the model's
 //                 surface ends there; above it is the simulated shank, sim/subjects.h), lowered
@@ -51,6 +54,9 @@ struct ReconEvalOptions {
   double cap_margin_m = 0.002;   // the band ends this far below a scan's cap, metres, >= 0
   std::vector<double> height_bands_m = {0.0, 0.005, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25};
                                  // edges of the breakdown by height, metres, increasing
+  std::vector<double> rim_bands_m = {0.0, 0.001, 0.002, 0.004, 0.008, 1.0};
+                                 // edges of the contact breakdown by distance from the
+                                 // contact rim, metres, increasing
 
   void Check() const;  // throws InvalidArgument naming the field
 };
@@ -62,6 +68,8 @@ struct FrameEvalSamples {
   std::vector<double> truth_to_scan;       // one per true-surface sample
   std::vector<double> sole_truth_to_scan;  // the sole's subset
   std::vector<double> contact_height;      // signed z of the scan at each true contact vertex
+  std::vector<double> contact_rim_distance;  // x-y distance of each from the contact rim, metres
+  std::vector<double> rim_bands_m;         // from the options
   std::vector<float> scan_z;               // height of each scan sample, metres
   std::vector<float> truth_z;              // height of each true-surface sample, metres
   std::vector<double> height_bands_m;      // from the options
@@ -77,6 +85,16 @@ struct HeightBandStats {
   double accuracy_median_mm = 0.0;
   double accuracy_p95_mm = 0.0;
   double completeness = 0.0;  // fraction in [0, 1]
+};
+
+// Contact height of the true contact vertices between two distances from the contact rim.
+struct RimBandStats {
+  double rim_min_mm = 0.0;
+  double rim_max_mm = 0.0;
+  size_t num_vertices = 0;
+  double height_median_mm = 0.0;  // of |z|
+  double height_p95_mm = 0.0;     // of |z|
+  double height_mean_mm = 0.0;    // signed
 };
 
 // Statistics of one frame or of several pooled.
@@ -96,6 +114,7 @@ struct ReconEvalStats {
   double contact_height_max_mm = 0.0;     // of |z|
   double contact_height_mean_mm = 0.0;    // signed: > 0 above the glass
   std::vector<HeightBandStats> height_bands;  // by the height of the samples
+  std::vector<RimBandStats> rim_bands;        // contact height by distance from the rim
 
   static ReconEvalStats From(const std::vector<const FrameEvalSamples*>& frames);
   nlohmann::json ToJson() const;
