@@ -5,6 +5,13 @@
 //    the working volume (seeded), the printed face turned towards that camera with a random
 //    tilt and in-plane rotation, redrawn until the whole board is inside the camera's image.
 //    For cameras under the glass the board is double-sided or faces down, above the glass.
+//  - Edge poses: a share (edge_fraction) of the poses a camera gets above the glass put the
+//    board over one of its image corners instead (quadrants in turn, the two cameras of a pod
+//    taking opposite diagonals), nearer the camera and tilted 30-45 deg: its projection runs
+//    over the image borders (only part of it in view: ChArUco detects partial boards), so
+//    corners are seen in every part of every image. The whole-board poses alone put corners
+//    only in the middle of each image, where the principal point is not separated from the
+//    camera's rotation (docs/calibration.md).
 //  - Under-glass poses: a share (below_fraction) of the moving poses holds the double-sided
 //    board under the glass, its front face up and tilted towards a camera above (round robin
 //    over the cameras above), which sees it through the slab at steep incidence: this is what
@@ -49,6 +56,17 @@ struct CalibSceneOptions {
   double max_tilt_rad = 0.45;          // random tilt away from facing the camera, [0, 1.2]
   double image_margin_px = 10.0;       // every corner this far inside the image, >= 0
   int max_attempts = 200;              // redraws per pose before giving up, >= 1
+  // Share of a camera's poses over an image corner, [0, 1]. 0 (the default) keeps the scenes
+  // of earlier sessions bit for bit (the demo's): 2/3 is not yet validated on a rendered
+  // session (docs/calibration.md, session 5).
+  double edge_fraction = 0.0;
+  double edge_min_distance_m = 0.24;   // edge pose (camera above): board centre distance, m, > 0
+  double edge_max_distance_m = 0.36;   // metres, > edge_min_distance_m
+  double edge_min_tilt_rad = 0.52;     // edge pose: tilt away from facing the camera, [0, 1.2]
+  double edge_max_tilt_rad = 0.79;     // radians (30-45 deg), >= edge_min_tilt_rad, <= 1.2
+  double edge_min_inset = 0.12;        // board centre at this share of the image size from the
+  double edge_max_inset = 0.30;        // corner (both axes), [0, 0.5], >= edge_min_inset
+  double edge_min_visible = 0.4;       // share of the face's corners in the aimed image, (0, 1]
   bool glass_poses = true;             // add the boards lying on the glass
   uint64_t seed = 1;
 
@@ -66,6 +84,8 @@ struct CalibBoardPose {
   bool on_glass = false;        // lying on the glass top
   bool below_glass = false;     // held under the glass
   camera_id_t aimed_at = kInvalidId<camera_id_t>;  // the camera a moving pose was drawn for
+  int edge_quadrant = -1;       // edge pose: image corner of aimed_at (0 top left, 1 top right,
+                                // 2 bottom left, 3 bottom right); -1: whole-board pose
 };
 
 // Which face of a board a camera sees fully (all corners in the image, face towards it).
@@ -89,6 +109,15 @@ struct CalibScene {
 // the camera. Corners seen through the glass from above must enter its top inside the plate.
 bool SeesFullBoard(const Rig& rig, const RigCamera& camera, const BoardDefinition& board,
                    BoardFace face, const Rigid3d& world_from_board, double margin_px);
+
+// How many corners of face `face` of the board `camera` sees (projecting margin_px inside its
+// image, through the glass where it lies between them, the face turned towards the camera);
+// corners seen from above through the glass must enter its top inside the plate. The pixels
+// and corner ids (BoardCornerPositions order) of those corners are appended if asked for.
+int CornersInView(const Rig& rig, const RigCamera& camera, const BoardDefinition& board,
+                  BoardFace face, const Rigid3d& world_from_board, double margin_px,
+                  std::vector<Eigen::Vector2d>* pixels = nullptr,
+                  std::vector<int>* corner_ids = nullptr);
 
 // Whether the line from a camera above the glass to a point under it meets the glass top at
 // least margin_m inside the plate's outline (the refracted ray enters within millimetres).
