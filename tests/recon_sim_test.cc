@@ -193,7 +193,7 @@ RenderedSequence* ReconSimTest::sequence_ = nullptr;
 // has a closed shank above it, sim/subjects.h; sim/recon_eval.h). Median and p95 accuracy,
 // completeness overall and on the sole are met and asserted at the target. Not met yet (issue 8
 // stays open; docs/reconstruction.md, 13 December 2026): contact height p95 (target 0.2 mm,
-// measured 0.42 mm) and watertightness (1 open loop per frame: the scan's top at the scan
+// measured 0.30 mm, all of it within 2 mm of the contact rim) and watertightness (1 open loop per frame: the scan's top at the scan
 // volume's edge, on the shank, as the top cap is off by default). Those are asserted at the
 // measured level plus a margin, so a regression fails here; each bound moves to the target
 // when the stage reaches it.
@@ -209,7 +209,19 @@ TEST_F(ReconSimTest, RockingSequenceAccuracy) {
   EXPECT_GE(all.completeness, 0.95);          // target (measured 0.990)
   EXPECT_GE(all.completeness_sole, 0.90);     // target (measured 0.9993)
   EXPECT_GT(all.num_contact_vertices, 100u);
-  EXPECT_LE(all.contact_height_p95_mm, 0.5);  // measured 0.42 (target 0.2)
+  EXPECT_LE(all.contact_height_p95_mm, 0.4);  // measured 0.30 (target 0.2; 0.42 before the
+                                              // glass contact vote, recon/glass_contact.h)
+  // Away from the contact rim the surface is on the glass (the vote); the rest of the error is
+  // at the rim, where the true sole lifts off (docs/reconstruction.md).
+  size_t rim_vertices = 0;
+  for (const RimBandStats& band : all.rim_bands) {
+    rim_vertices += band.num_vertices;
+    if (band.rim_min_mm >= 2.0 && band.num_vertices > 0) {
+      EXPECT_LE(band.height_p95_mm, 0.2) << band.rim_min_mm;  // measured 0.00-0.12
+      EXPECT_LE(band.height_median_mm, 0.05) << band.rim_min_mm;  // measured 0.000
+    }
+  }
+  EXPECT_EQ(rim_vertices, all.num_contact_vertices);
   // The foot is measured below its leg cut (z 98-105 mm in these frames).
   for (const FrameEval& frame : eval.frames) {
     EXPECT_GT(frame.max_height_m, 0.09);
