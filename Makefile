@@ -3,7 +3,7 @@
 #   make test    install, build, prepare the test environment, run every test
 # Others: make build | deps | asan | tsan | fuzz | bench | format | clean
 #   make asan    every test under AddressSanitizer + UndefinedBehaviorSanitizer (build/asan, clang)
-#   make tsan    the capture and batch executor tests under ThreadSanitizer (build/tsan)
+#   make tsan    the capture tests under ThreadSanitizer (build/tsan; TSAN_LABEL='capture|pipeline' adds the batch executor's)
 #   make fuzz    builds the libFuzzer targets (build/asan) and runs each for FUZZ_SECONDS
 # CI (.ci/run) calls make test, then ci-asan, ci-tsan and ci-fuzz: the same jobs building only
 # the targets they run. docs/reliability.md describes them.
