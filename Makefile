@@ -83,13 +83,16 @@ TSAN_ENV = G_SLICE=always-malloc FOOTSCAN_TEST_TIME_SCALE=$(TSAN_TIME_SCALE) \
 # in CMakeLists.txt). docs/reliability-asan.md: findings, timings, why these options.
 ASAN_LABELS ?= .
 ASAN_EXCLUDE_LABELS ?= ^(browser|slurm)$$
+# The command and the models, which the tools and scenario tests run (the whole project);
+# empty for a label set that does not need them (CI's core|drivers|capture job).
+ASAN_EXTRA_TARGETS ?= footscan foot_models
 # malloc_context_size and quarantine_size_mb: shorter allocation stacks in reports, freed memory
 # poisoned for the last 32 MiB of frees (default 256): calib/calibrate_images_test 14.4 -> 11.2 s CPU.
 ASAN_ENV = ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=0:malloc_context_size=8:quarantine_size_mb=32" \
     UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 ci-asan: deps
 	cmake --preset asan
-	cmake --build build/asan -j$(JOBS) --target footscan foot_models \
+	cmake --build build/asan -j$(JOBS) --target $(ASAN_EXTRA_TARGETS) \
 	    $$(ctest --test-dir build/asan -L '$(ASAN_LABELS)' -LE '$(ASAN_EXCLUDE_LABELS)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
 	tools/setup-test-env.sh
 	$(ASAN_ENV) ctest --test-dir build/asan -L '$(ASAN_LABELS)' -LE '$(ASAN_EXCLUDE_LABELS)' -j$(JOBS) --output-on-failure --timeout 1800
