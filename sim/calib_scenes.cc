@@ -151,6 +151,14 @@ double LowestZ(const BoardDefinition& board, const Rigid3d& world_from_board) {
   return lowest;
 }
 
+// The board pose with the given rotation whose pattern centre (mid-thickness) is at `center`.
+Rigid3d BoardPoseCenteredAt(const BoardDefinition& board, const Eigen::Matrix3d& rotation,
+                            const Eigen::Vector3d& center) {
+  const Eigen::Vector3d pattern_center(0.5 * board.PatternWidth(), 0.5 * board.PatternHeight(),
+                                       0.5 * board.Thickness());
+  return Rigid3d(Eigen::Quaterniond(rotation), center - rotation * pattern_center);
+}
+
 Rigid3d DrawMovingPose(const RigCamera& camera, const CalibSceneOptions& options,
                        std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -166,9 +174,7 @@ Rigid3d DrawMovingPose(const RigCamera& camera, const CalibSceneOptions& options
   const Eigen::Vector3d facing =
       Eigen::AngleAxisd(options.max_tilt_rad * unit(rng), axis) * to_camera;
   const Eigen::Matrix3d rotation = FacingRotation(facing, std::numbers::pi * (2 * unit(rng) - 1));
-  const Eigen::Vector3d pattern_center(0.5 * board.PatternWidth(), 0.5 * board.PatternHeight(),
-                                       0.5 * board.Thickness());
-  return Rigid3d(Eigen::Quaterniond(rotation), center - rotation * pattern_center);
+  return BoardPoseCenteredAt(board, rotation, center);
 }
 
 // A pose over image corner `quadrant` of `camera`: the board centre on the (pinhole) ray of a
@@ -202,10 +208,7 @@ std::optional<Rigid3d> DrawEdgePose(const RigCamera& camera, int quadrant,
       Eigen::AngleAxisd(between(options.edge_min_tilt_rad, options.edge_max_tilt_rad), axis) *
       to_camera;
   const Eigen::Matrix3d rotation = FacingRotation(facing, std::numbers::pi * (2 * unit(rng) - 1));
-  const BoardDefinition& board = options.moving_board;
-  const Eigen::Vector3d pattern_center(0.5 * board.PatternWidth(), 0.5 * board.PatternHeight(),
-                                       0.5 * board.Thickness());
-  return Rigid3d(Eigen::Quaterniond(rotation), center - rotation * pattern_center);
+  return BoardPoseCenteredAt(options.moving_board, rotation, center);
 }
 
 // Whether enough of the board's front face is in `camera`'s image, with a corner in the third
@@ -240,9 +243,7 @@ Rigid3d DrawBelowGlassPose(const RigCamera& camera, const GlassPlate& plate,
   axis = Eigen::AngleAxisd(2 * std::numbers::pi * unit(rng), up) * axis;
   const Eigen::Vector3d facing = Eigen::AngleAxisd(options.below_max_tilt_rad * unit(rng), axis) * up;
   const Eigen::Matrix3d rotation = FacingRotation(facing, std::numbers::pi * (2 * unit(rng) - 1));
-  const Eigen::Vector3d pattern_center(0.5 * board.PatternWidth(), 0.5 * board.PatternHeight(),
-                                       0.5 * board.Thickness());
-  return Rigid3d(Eigen::Quaterniond(rotation), center - rotation * pattern_center);
+  return BoardPoseCenteredAt(board, rotation, center);
 }
 
 // The highest point of the board slab in the world.
