@@ -117,9 +117,27 @@ void ParseMotion(const JsonReader& r, SimScene& scene) {
   }
 }
 
+// Rethrows an options check of CalibSceneOptions ("CalibSceneOptions::edge_fraction = 2: must
+// be in [0, 1]") as a ParseError at the JSON path of that field when the file has it.
+[[noreturn]] void FailOnCheck(const JsonReader& r, const InvalidArgument& e) {
+  const std::string message = e.what();
+  const size_t begin = message.find("::");
+  const size_t end = message.find(" = ");
+  std::string field;
+  if (begin != std::string::npos && end != std::string::npos && end > begin) {
+    field = message.substr(begin + 2, end - begin - 2);
+  }
+  r.Fail(r.Has(field) ? field : "", message);
+}
+
 void ParseCalibration(const JsonReader& r, SimScene& scene) {
   r.ExpectOnlyKeys({"moving_poses", "glass_poses", "seed", "max_framesets", "min_height_m",
-                    "max_height_m", "max_tilt_rad", "image_margin_px"});
+                    "max_height_m", "max_tilt_rad", "image_margin_px", "volume_half_x_m",
+                    "volume_half_y_m", "max_attempts", "below_fraction", "below_min_gap_m",
+                    "below_max_depth_m", "below_max_tilt_rad", "glass_margin_m", "edge_fraction",
+                    "edge_min_distance_m", "edge_max_distance_m", "edge_min_tilt_rad",
+                    "edge_max_tilt_rad", "edge_min_inset", "edge_max_inset",
+                    "edge_min_visible"});
   CalibSceneOptions& o = scene.calibration;
   Optional(r, "moving_poses", o.moving_poses);
   Optional(r, "glass_poses", o.glass_poses);
@@ -128,7 +146,28 @@ void ParseCalibration(const JsonReader& r, SimScene& scene) {
   Optional(r, "max_height_m", o.max_height_m);
   Optional(r, "max_tilt_rad", o.max_tilt_rad);
   Optional(r, "image_margin_px", o.image_margin_px);
+  Optional(r, "volume_half_x_m", o.volume_half_x_m);
+  Optional(r, "volume_half_y_m", o.volume_half_y_m);
+  Optional(r, "max_attempts", o.max_attempts);
+  Optional(r, "below_fraction", o.below_fraction);
+  Optional(r, "below_min_gap_m", o.below_min_gap_m);
+  Optional(r, "below_max_depth_m", o.below_max_depth_m);
+  Optional(r, "below_max_tilt_rad", o.below_max_tilt_rad);
+  Optional(r, "glass_margin_m", o.glass_margin_m);
+  Optional(r, "edge_fraction", o.edge_fraction);
+  Optional(r, "edge_min_distance_m", o.edge_min_distance_m);
+  Optional(r, "edge_max_distance_m", o.edge_max_distance_m);
+  Optional(r, "edge_min_tilt_rad", o.edge_min_tilt_rad);
+  Optional(r, "edge_max_tilt_rad", o.edge_max_tilt_rad);
+  Optional(r, "edge_min_inset", o.edge_min_inset);
+  Optional(r, "edge_max_inset", o.edge_max_inset);
+  Optional(r, "edge_min_visible", o.edge_min_visible);
   Optional(r, "max_framesets", scene.max_framesets);
+  try {
+    o.Check();
+  } catch (const InvalidArgument& e) {
+    FailOnCheck(r, e);
+  }
 }
 
 }  // namespace
@@ -232,11 +271,20 @@ nlohmann::json SimScene::ToJson() const {
                      {"load_fraction", motion.load_fraction}};
   } else {
     const CalibSceneOptions& c = calibration;
-    doc["calibration"] = {{"moving_poses", c.moving_poses}, {"glass_poses", c.glass_poses},
-                          {"seed", c.seed}, {"max_framesets", max_framesets},
-                          {"min_height_m", c.min_height_m}, {"max_height_m", c.max_height_m},
-                          {"max_tilt_rad", c.max_tilt_rad},
-                          {"image_margin_px", c.image_margin_px}};
+    doc["calibration"] = {
+        {"moving_poses", c.moving_poses}, {"glass_poses", c.glass_poses}, {"seed", c.seed},
+        {"max_framesets", max_framesets}, {"min_height_m", c.min_height_m},
+        {"max_height_m", c.max_height_m}, {"max_tilt_rad", c.max_tilt_rad},
+        {"image_margin_px", c.image_margin_px}, {"volume_half_x_m", c.volume_half_x_m},
+        {"volume_half_y_m", c.volume_half_y_m}, {"max_attempts", c.max_attempts},
+        {"below_fraction", c.below_fraction}, {"below_min_gap_m", c.below_min_gap_m},
+        {"below_max_depth_m", c.below_max_depth_m},
+        {"below_max_tilt_rad", c.below_max_tilt_rad}, {"glass_margin_m", c.glass_margin_m},
+        {"edge_fraction", c.edge_fraction}, {"edge_min_distance_m", c.edge_min_distance_m},
+        {"edge_max_distance_m", c.edge_max_distance_m},
+        {"edge_min_tilt_rad", c.edge_min_tilt_rad}, {"edge_max_tilt_rad", c.edge_max_tilt_rad},
+        {"edge_min_inset", c.edge_min_inset}, {"edge_max_inset", c.edge_max_inset},
+        {"edge_min_visible", c.edge_min_visible}};
   }
   return doc;
 }

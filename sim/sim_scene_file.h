@@ -9,7 +9,9 @@
 //
 // kind "foot": a subject (sim/subjects.h) in a motion (sim/motions.h) pressed onto the glass
 // (sim/contact_deformation.h); kind "calibration": the ChArUco board poses of
-// sim/calib_scenes.h (moving board, then the double-sided board lying on the glass). "rig"
+// sim/calib_scenes.h (moving board, then the double-sided board lying on the glass), its
+// "calibration" object setting the CalibSceneOptions fields of the same names (pose count,
+// volume, share under the glass, share of edge poses `edge_fraction`, ...; boards excepted). "rig"
 // overrides fields of the lab layout (sim/rig_layouts.h) and may keep only some cameras. Every
 // section and field is optional except "format", "version" and "kind"; unknown keys are errors.
 #pragma once
