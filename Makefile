@@ -13,7 +13,7 @@ JOBS ?= $(shell nproc)
 BUILD_DIR ?= build/release
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test demo asan tsan fuzz ci-asan ci-tsan ci-fuzz bench format clean
+.PHONY: all deps configure build test demo asan tsan fuzz ci-asan ci-asan-shard ci-tsan ci-fuzz ci-tsan-batch bench format clean
 
 all: build
 
@@ -90,6 +90,25 @@ ASAN_EXTRA_TARGETS ?= footscan foot_models
 # poisoned for the last 32 MiB of frees (default 256): calib/calibrate_images_test 14.4 -> 11.2 s CPU.
 ASAN_ENV = ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=0:malloc_context_size=8:quarantine_size_mb=32" \
     UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
+# Rotating shard (CI): a run takes ASAN_BASE_LABELS plus one of the ASAN_SHARDS label groups
+# (space-separated). ASAN_SHARD=auto picks group (number of commits of HEAD) mod (number of
+# groups), so the CI runs of consecutive commits cycle through every group and N runs cover the
+# whole suite; ASAN_SHARD=<k> picks group k (0-based). The footscan command and the models are
+# built only for a group whose tests run them (ASAN_COMMAND_LABELS). `make asan` and a plain
+# `make ci-asan` run everything. docs/reliability-asan.md: the groups' measured costs.
+ASAN_BASE_LABELS ?= core|drivers|capture
+ASAN_SHARDS ?= calib|recon fitting|sim pipeline|report|viewer|tools|tests
+ASAN_COMMAND_LABELS ?= pipeline|tools|tests
+ASAN_SHARD ?= auto
+ci-asan-shard:
+	@set -e; groups="$$(echo '$(ASAN_SHARDS)')"; set -- $$groups; n=$$#; k='$(ASAN_SHARD)'; \
+	if [ "$$k" = auto ]; then k=$$(( $$(git rev-list --count HEAD 2>/dev/null || echo 0) % n )); fi; \
+	[ "$$k" -ge 0 ] 2>/dev/null && [ "$$k" -lt $$n ] || { echo "ci-asan-shard: ASAN_SHARD=$$k: expected auto or 0..$$((n - 1))"; exit 1; }; \
+	shift $$k; group="$$1"; extra=; \
+	if echo "|$$group|" | grep -Eq '\|($(ASAN_COMMAND_LABELS))\|'; then extra='footscan foot_models'; fi; \
+	echo "ci-asan-shard: group $$k of $$n: $(ASAN_BASE_LABELS)|$$group (extra targets: $${extra:-none})"; \
+	$(MAKE) ci-asan ASAN_LABELS="^($(ASAN_BASE_LABELS)|$$group)\$$" ASAN_EXTRA_TARGETS="$$extra"
+
 ci-asan: deps
 	cmake --preset asan
 	cmake --build build/asan -j$(JOBS) --target $(ASAN_EXTRA_TARGETS) \
@@ -103,6 +122,13 @@ ci-tsan: deps
 	    $$(ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' -N | sed -n 's|^ *Test *#[0-9]*: *\([a-z0-9_]*\)/\([a-z0-9_]*\)$$|\1_\2|p')
 	tools/setup-test-env.sh
 	$(TSAN_ENV) ctest --test-dir build/tsan -L '$(TSAN_LABEL)' -E '$(TSAN_EXCLUDE)' --output-on-failure --timeout 1800
+
+# ThreadSanitizer of the batch executor on top of the release build (make build or make test):
+# pipeline/ and its three tests instrumented, the rest the release objects, which carry
+# core/parallel.h's oneTBB hand-over marks (tools/ci/tsan-batch.sh, docs/reliability-tsan-fuzz.md).
+ci-tsan-batch: build
+	tools/setup-test-env.sh
+	TSAN_TIME_SCALE=$(TSAN_TIME_SCALE) tools/ci/tsan-batch.sh $(BUILD_DIR) build/tsan-batch
 
 # CI's fuzz run: every target whose reader needs no more than core, drivers, capture and the
 # few calib/fitting sources compiled into the fuzz helpers (the asan build of ci-asan has
