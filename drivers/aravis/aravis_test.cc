@@ -220,6 +220,13 @@ TEST_F(AravisFakeCameraTest, LostPacketsAreReportedAsIncompleteFrames) {
     }
   }
   CameraStatistics stats = lossy->Statistics();
+  // The statistics count a frame when it is queued for the client: frames delivered after the
+  // loop's last WaitFrame are counted there but were not taken here (one was, at load 20
+  // under ASan). They are still in the queue, with any delivered after Statistics().
+  int incomplete_queued = 0;
+  while (Expected<Frame> frame = lossy->WaitFrame(milliseconds(0))) {
+    if (frame->metadata().status != FrameStatus::kComplete) ++incomplete_queued;
+  }
   EXPECT_TRUE(lossy->Stop().ok());
   EXPECT_TRUE(clean->Stop().ok());
   // 50 Hz for 1.5 s is ~75 frames; P(frame of 23 packets intact) = 0.98^23 = 0.63.
@@ -229,7 +236,8 @@ TEST_F(AravisFakeCameraTest, LostPacketsAreReportedAsIncompleteFrames) {
   EXPECT_GT(stats.missing_packets, 5u);
   EXPECT_GT(missing_in_frames, 0u);
   EXPECT_LE(missing_in_frames, stats.missing_packets);
-  EXPECT_EQ(stats.frames_incomplete, static_cast<uint64_t>(incomplete));
+  EXPECT_GE(stats.frames_incomplete, static_cast<uint64_t>(incomplete));
+  EXPECT_LE(stats.frames_incomplete, static_cast<uint64_t>(incomplete + incomplete_queued));
   EXPECT_GT(clean_complete, 40) << "the camera without loss is unaffected";
 }
 
