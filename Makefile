@@ -92,8 +92,8 @@ ASAN_ENV = ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=0:malloc_
     UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 # Rotating shard (CI): a run takes ASAN_BASE_LABELS plus one of the ASAN_SHARDS label groups
 # (space-separated). ASAN_SHARD=auto picks group (number of commits of HEAD) mod (number of
-# groups), so the CI runs of consecutive commits cycle through every group and N runs cover the
-# whole suite; ASAN_SHARD=<k> picks group k (0-based). The footscan command and the models are
+# groups) (tools/ci/rotation-slot.sh), so the CI runs of consecutive commits cycle through
+# every group and N runs cover the whole suite; ASAN_SHARD=<k> picks group k (0-based). The footscan command and the models are
 # built only for a group whose tests run them (ASAN_COMMAND_LABELS). `make asan` and a plain
 # `make ci-asan` run everything. docs/reliability-asan.md: the groups' measured costs.
 ASAN_BASE_LABELS ?= core|drivers|capture
@@ -102,7 +102,7 @@ ASAN_COMMAND_LABELS ?= pipeline|tools|tests
 ASAN_SHARD ?= auto
 ci-asan-shard:
 	@set -e; groups="$$(echo '$(ASAN_SHARDS)')"; set -- $$groups; n=$$#; k='$(ASAN_SHARD)'; \
-	if [ "$$k" = auto ]; then k=$$(( $$(git rev-list --count HEAD 2>/dev/null || echo 0) % n )); fi; \
+	if [ "$$k" = auto ]; then k=$$(tools/ci/rotation-slot.sh $$n); fi; \
 	[ "$$k" -ge 0 ] 2>/dev/null && [ "$$k" -lt $$n ] || { echo "ci-asan-shard: ASAN_SHARD=$$k: expected auto or 0..$$((n - 1))"; exit 1; }; \
 	shift $$k; group="$$1"; extra=; \
 	if echo "|$$group|" | grep -Eq '\|($(ASAN_COMMAND_LABELS))\|'; then extra='footscan foot_models'; fi; \

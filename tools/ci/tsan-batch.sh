@@ -58,7 +58,8 @@ for entry in json.load(open(f"{release}/compile_commands.json")):
         if a in ("-o", "-MF", "-MT"):
             skip = True
             continue
-        if a in ("-MD", "-c", file) or a.startswith("-O"):
+        # Warnings are the release build's job (gcc's -Wtsan, e.g., is not an error here).
+        if a in ("-MD", "-c", "-Werror", file) or a.startswith("-O"):
             continue
         if a == f"-I{release_src}":
             a = f"-I{src}"
