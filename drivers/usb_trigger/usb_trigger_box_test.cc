@@ -176,7 +176,9 @@ TEST_F(UsbTriggerBoxTest, MalformedRepliesGiveClearErrorsAndTheBoxRecovers) {
 
 TEST_F(UsbTriggerBoxTest, ABoxThatStopsAnsweringTimesOut) {
   UsbTriggerOptions options;
-  options.command_timeout_ms = 100;
+  // Short, so that the silent box times out quickly, but not so short that the opening
+  // GET_INFO misses it on a loaded machine (100 ms did once under ASan at load 20).
+  options.command_timeout_ms = 300;
   std::unique_ptr<UsbTriggerBox> box = Open(options);
   ASSERT_NE(box, nullptr);
   emulated_.SetReplyFault(ReplyFault::kSilent);
@@ -184,9 +186,9 @@ TEST_F(UsbTriggerBoxTest, ABoxThatStopsAnsweringTimesOut) {
   Status started = box->Start();
   const auto elapsed = std::chrono::steady_clock::now() - start;
   EXPECT_EQ(started.code(), StatusCode::kTimeout);
-  EXPECT_NE(started.message().find("no reply to ARM within 100 ms"), std::string::npos)
+  EXPECT_NE(started.message().find("no reply to ARM within 300 ms"), std::string::npos)
       << started.ToString();
-  EXPECT_GE(elapsed, 100ms);
+  EXPECT_GE(elapsed, 300ms);
   EXPECT_LT(elapsed, 2s);
   EXPECT_EQ(box->state(), TriggerState::kIdle);
   EXPECT_EQ(box->Statistics().command_timeouts, 1u);
