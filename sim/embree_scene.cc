@@ -123,7 +123,9 @@ EmbreeScene::EmbreeScene(const Scene& scene, const GlassPlate* plate) : scene_(s
   rtcRetainDevice(device_);
   rtc_scene_ = rtcNewScene(device_);
   rtcSetSceneFlags(rtc_scene_, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(rtc_scene_, RTC_BUILD_QUALITY_MEDIUM);
+  // A high-quality BVH (SAH with spatial splits): a few ms more to build the ~13 k triangles of
+  // a frameset, fewer nodes visited by its ~70 M rays. Hits do not depend on it.
+  rtcSetSceneBuildQuality(rtc_scene_, RTC_BUILD_QUALITY_HIGH);
   for (size_t i = 0; i < scene.meshes.size(); ++i) AddMesh(scene.meshes[i], static_cast<int>(i));
   for (size_t i = 0; i < scene.spheres.size(); ++i) {
     AddSphere(scene.spheres[i], static_cast<int>(i));

@@ -104,22 +104,37 @@ Projector MakeSpeckleProjector(const std::string& name, CameraRole role,
   return projector;
 }
 
+Pattern16::Pattern16(const ProjectorPattern& pattern)
+    : width(pattern.width), height(pattern.height), values(pattern.values.size()) {
+  for (size_t i = 0; i < values.size(); ++i) {
+    const float v = std::clamp(pattern.values[i], 0.0f, 1.0f);
+    values[i] = static_cast<uint16_t>(std::lround(v * 65535.0f));
+  }
+}
+
+float Pattern16::Sample(const Eigen::Vector2d& pixel) const {
+  const double x = pixel.x(), y = pixel.y();
+  if (!(x >= -0.5 && y >= -0.5 && x <= width - 0.5 && y <= height - 0.5)) return 0.0f;
+  // As ProjectorPattern::Sample: clamped to the centres of the border pixels.
+  const double cx = std::clamp(x, 0.0, width - 1.0), cy = std::clamp(y, 0.0, height - 1.0);
+  const int x0 = std::min(static_cast<int>(cx), width - 2 < 0 ? 0 : width - 2);
+  const int y0 = std::min(static_cast<int>(cy), height - 2 < 0 ? 0 : height - 2);
+  const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
+  const float fx = static_cast<float>(cx - x0), fy = static_cast<float>(cy - y0);
+  const uint16_t* row0 = values.data() + static_cast<size_t>(y0) * width;
+  const uint16_t* row1 = values.data() + static_cast<size_t>(y1) * width;
+  const float a = row0[x0], b = row0[x1], c = row1[x0], d = row1[x1];
+  const float top = a + fx * (b - a);
+  const float bottom = c + fx * (d - c);
+  return (top + fy * (bottom - top)) * kScale;
+}
+
 namespace {
 
-// Inverse-square falloff relative to the reference distance.
-double Falloff(const Projector& projector, double distance_m) {
-  const double ratio = projector.reference_distance_m / std::max(distance_m, 1e-6);
-  return ratio * ratio;
-}
-
-// calib's QuaternionRotate with its scale 2 / |q|^2 computed once: the same operations.
-void RotateScaled(const double* q, double scale, const double* point, double* rotated) {
-  const double uv[3] = {q[1] * point[2] - q[2] * point[1], q[2] * point[0] - q[0] * point[2],
-                        q[0] * point[1] - q[1] * point[0]};
-  const double uuv[3] = {q[1] * uv[2] - q[2] * uv[1], q[2] * uv[0] - q[0] * uv[2],
-                         q[0] * uv[1] - q[1] * uv[0]};
-  for (int i = 0; i < 3; ++i) rotated[i] = point[i] + scale * (q[3] * uv[i] + uuv[i]);
-}
+// The refractive Newton solve stops once a step moves the ray's aim at the point by less than
+// this (|dk| R (a + b), metres). Newton is quadratic here (|h''/2h'| < 0.01 m at lab geometry,
+// calib/refractive_camera.h), so the error left after that step is below 1e-12 m.
+constexpr double kNewtonAimTolerance_m = 1e-6;
 
 double Dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -131,35 +146,23 @@ ProjectorLighting::ProjectorLighting(const Projector& projector, const GlassPlat
       plate_(plate),
       transmittance_(glass_transmittance),
       intrinsics_(projector.intrinsics.ToArray()),
-      world_from_projector_(projector.projector_from_world.rotation.inverse()),
-      center_(projector.center_in_world()) {
+      rotation_(projector.projector_from_world.rotation.normalized().toRotationMatrix()),
+      translation_(projector.projector_from_world.translation),
+      center_(-(rotation_.transpose() * translation_)),
+      reference_distance2_(projector.reference_distance_m * projector.reference_distance_m),
+      pattern16_(projector.pattern) {
   if (projector.role == CameraRole::kBelow && plate == nullptr) {
     throw InvalidArgument(fmt::format(
         "Projector[{}] is below the glass but the rig has no plate; add the plate to the rig",
         projector.name));
   }
-  const Eigen::Quaterniond& q = projector.projector_from_world.rotation;
-  quaternion_[0] = q.x();
-  quaternion_[1] = q.y();
-  quaternion_[2] = q.z();
-  quaternion_[3] = q.w();
-  const double* qc = quaternion_;
-  quaternion_scale_ = 2.0 / (qc[0] * qc[0] + qc[1] * qc[1] + qc[2] * qc[2] + qc[3] * qc[3]);
-  if (plate != nullptr) plate_params_ = plate->ToArray();
+  inverse_focal_[0] = 1.0 / intrinsics_[0];
+  inverse_focal_[1] = 1.0 / intrinsics_[1];
   undistorted_ = true;
   for (int i = 4; i < kPinholeNumParams; ++i) undistorted_ = undistorted_ && intrinsics_[i] == 0.0;
   if (plate != nullptr) {
-    // RefractiveProject's first lines, which do not depend on the point.
-    const double q_inverse[4] = {-qc[0], -qc[1], -qc[2], qc[3]};
-    const double* t = projector.projector_from_world.translation.data();
-    const double minus_t[3] = {-t[0], -t[1], -t[2]};
-    const double scale = 2.0 / (q_inverse[0] * q_inverse[0] + q_inverse[1] * q_inverse[1] +
-                                q_inverse[2] * q_inverse[2] + q_inverse[3] * q_inverse[3]);
-    RotateScaled(q_inverse, scale, minus_t, refract_center_);
-    const double* params = plate_params_.data();
-    const double inverse_norm = 1.0 / std::sqrt(Dot3(params, params));
-    for (int i = 0; i < 3; ++i) refract_normal_[i] = params[i] * inverse_norm;
-    refract_a_ = params[3] - params[4] - Dot3(refract_normal_, refract_center_);
+    refract_normal_ = plate->normal.normalized();
+    refract_a_ = plate->offset_m - plate->thickness_m - refract_normal_.dot(center_);
   }
 }
 
@@ -167,21 +170,17 @@ bool ProjectorLighting::ProjectFromCam(const double* point_in_cam, double* pixel
   if (!undistorted_) return PinholeProjectFromCam(intrinsics_.data(), point_in_cam, pixel);
   // With k1 = k2 = k3 = p1 = p2 = 0 the polynomial is exactly x_d = x, y_d = y.
   if (!(point_in_cam[2] > 0.0)) return false;
-  const double x = point_in_cam[0] / point_in_cam[2];
-  const double y = point_in_cam[1] / point_in_cam[2];
-  pixel[0] = intrinsics_[0] * x + intrinsics_[2];
-  pixel[1] = intrinsics_[1] * y + intrinsics_[3];
+  const double inverse_z = 1.0 / point_in_cam[2];
+  pixel[0] = intrinsics_[0] * (point_in_cam[0] * inverse_z) + intrinsics_[2];
+  pixel[1] = intrinsics_[1] * (point_in_cam[1] * inverse_z) + intrinsics_[3];
   return true;
 }
 
 bool ProjectorLighting::LocateAbove(const Eigen::Vector3d& point, Located* out) const {
   // PinholeProject: point_in_cam = R point + t.
-  double point_in_cam[3];
-  RotateScaled(quaternion_, quaternion_scale_, point.data(), point_in_cam);
-  const double* t = projector_.projector_from_world.translation.data();
-  for (int i = 0; i < 3; ++i) point_in_cam[i] += t[i];
+  const Eigen::Vector3d point_in_cam = rotation_ * point + translation_;
   out->point = point;
-  return ProjectFromCam(point_in_cam, out->pixel.data());
+  return ProjectFromCam(point_in_cam.data(), out->pixel.data());
 }
 
 bool ProjectorLighting::LocateBelow(const Eigen::Vector3d& point_in, Located* out) const {
@@ -194,12 +193,12 @@ bool ProjectorLighting::LocateBelow(const Eigen::Vector3d& point_in, Located* ou
   // RefractiveProject (calib/refractive_camera.h) from its point-dependent part on.
   if (!(refract_a_ > 0.0)) return false;  // kCameraNotBelowGlass
   const double* point = out->point.data();
-  const double* normal = refract_normal_;
-  const double offset = plate_params_[3], thickness = plate_params_[4];
+  const double* normal = refract_normal_.data();
+  const double* center = center_.data();
+  const double offset = plate.offset_m, thickness = plate.thickness_m;
   const double b = Dot3(normal, point) - offset;
   if (b < -1e-9) return false;  // kPointBelowGlassTop
-  const double relative[3] = {point[0] - refract_center_[0], point[1] - refract_center_[1],
-                              point[2] - refract_center_[2]};
+  const double relative[3] = {point[0] - center[0], point[1] - center[1], point[2] - center[2]};
   const double along = Dot3(normal, relative);
   double perpendicular[3];
   for (int i = 0; i < 3; ++i) perpendicular[i] = relative[i] - along * normal[i];
@@ -208,31 +207,42 @@ bool ProjectorLighting::LocateBelow(const Eigen::Vector3d& point_in, Located* ou
   const double n2 = refractive_index * refractive_index;
   const double air = refract_a_ + b;
   const double m = (n2 - 1.0) * radius2;
+  // A step of dk moves the aim at the point by dk R air: the tolerance as a step in k.
+  const double step_tolerance = kNewtonAimTolerance_m / (std::sqrt(radius2) * air);
   double k = 1.0 / (air + thickness / refractive_index);
   constexpr int kMaxIterations = 20;
   bool converged = false;
   for (int iteration = 0; iteration < kMaxIterations && !converged; ++iteration) {
     const double s = n2 + m * k * k;
-    const double root_s = std::sqrt(s);
-    const double h = air * k + thickness * k / root_s - 1.0;
-    const double dh = air + thickness * n2 / (s * root_s);
+    const double inverse_root_s = 1.0 / std::sqrt(s);
+    const double h = air * k + thickness * k * inverse_root_s - 1.0;
+    const double dh = air + thickness * n2 * (inverse_root_s * inverse_root_s * inverse_root_s);
     const double step = h / dh;
-    converged = std::abs(step) <= 1e-10 * k;
+    converged = std::abs(step) <= step_tolerance || std::abs(step) <= 1e-10 * k;
     k -= step;
   }
   if (!converged) return false;  // kNoConvergence
-  const double direction[3] = {normal[0] + k * perpendicular[0], normal[1] + k * perpendicular[1],
-                               normal[2] + k * perpendicular[2]};
-  double direction_in_cam[3];
-  RotateScaled(quaternion_, quaternion_scale_, direction, direction_in_cam);
-  return ProjectFromCam(direction_in_cam, out->pixel.data());  // else kBehindCamera
+  const Eigen::Vector3d direction(normal[0] + k * perpendicular[0],
+                                  normal[1] + k * perpendicular[1],
+                                  normal[2] + k * perpendicular[2]);
+  out->direction = direction * (1.0 / direction.norm());
+  const Eigen::Vector3d direction_in_cam = rotation_ * direction;
+  return ProjectFromCam(direction_in_cam.data(), out->pixel.data());  // else kBehindCamera
 }
 
 bool ProjectorLighting::Locate(const Eigen::Vector3d& point, const Eigen::Vector3d* normal,
                                Located* out) const {
   if (projector_.role == CameraRole::kBelow) {
-    // Refraction in a 12 mm plate turns the path by far less than the 3 degrees of slack.
-    if (normal != nullptr && normal->dot((center_ - point).normalized()) < -0.05) return false;
+    // Refraction in a 12 mm plate turns the path by far less than the 3 degrees of slack:
+    // normal . unit(centre - point) < -0.05, without the division.
+    if (normal != nullptr) {
+      const Eigen::Vector3d to_center = center_ - point;
+      const double cosine_times_distance = normal->dot(to_center);
+      if (cosine_times_distance < 0.0 &&
+          cosine_times_distance * cosine_times_distance > 0.0025 * to_center.squaredNorm()) {
+        return false;
+      }
+    }
     return LocateBelow(point, out);
   }
   if (plate_ != nullptr && plate_->normal.dot(point) < plate_->offset_m - 1e-9) {
@@ -247,35 +257,32 @@ std::optional<ProjectorLight> ProjectorLighting::Finish(const Located& located,
   if (value <= 0.0f) return std::nullopt;
   if (projector_.role == CameraRole::kBelow) return FinishBelow(located, value);
   const Eigen::Vector3d to_center = center_ - located.point;
-  const double distance = to_center.norm();
+  const double distance2 = to_center.squaredNorm();
+  const double distance = std::sqrt(distance2);
+  const double inverse_distance = 1.0 / distance;
   ProjectorLight light;
-  light.irradiance = projector_.irradiance * value * Falloff(projector_, distance);
-  light.to_light = to_center / distance;
+  // Inverse-square falloff relative to the reference distance (distances >= 1 um).
+  const double falloff =
+      distance >= 1e-6 ? reference_distance2_ * (inverse_distance * inverse_distance)
+                       : reference_distance2_ * 1e12;
+  light.irradiance = projector_.irradiance * value * falloff;
+  light.to_light = to_center * inverse_distance;
   light.free_path_m = distance;
   return light;
 }
 
 std::optional<ProjectorLight> ProjectorLighting::FinishBelow(const Located& located,
                                                              float value) const {
-  const Eigen::Vector2d& pixel = located.pixel;
-  // The pixel's ray in air (the exact inverse of the projection). A parallel slab leaves the
-  // ray's direction unchanged, so the light reaches the point along the air direction; it left
-  // the glass top max(height, 0) / cos(angle) before the point.
-  Eigen::Vector2d normalized((pixel.x() - intrinsics_[2]) / intrinsics_[0],
-                             (pixel.y() - intrinsics_[3]) / intrinsics_[1]);
-  if (!undistorted_) {
-    const auto undistorted = BrownConradyUndistort(intrinsics_.data(), normalized);
-    if (!undistorted) return std::nullopt;
-    normalized = *undistorted;
-  }
-  const Eigen::Vector3d direction =
-      (world_from_projector_ * Eigen::Vector3d(normalized.x(), normalized.y(), 1.0))
-          .normalized();
+  // The light reaches the point along the solved ray's air direction (a parallel slab leaves
+  // it unchanged); it left the glass top max(height, 0) / cos(angle) before the point.
+  const Eigen::Vector3d& direction = located.direction;
   const double cosine = plate_->normal.dot(direction);
   if (!(cosine > 0.0)) return std::nullopt;
+  const double distance2 = (located.point - center_).squaredNorm();
+  const double falloff = distance2 >= 1e-12 ? reference_distance2_ / distance2
+                                            : reference_distance2_ * 1e12;
   ProjectorLight light;
-  light.irradiance = projector_.irradiance * value * transmittance_ *
-                     Falloff(projector_, (located.point - center_).norm());
+  light.irradiance = projector_.irradiance * value * transmittance_ * falloff;
   light.to_light = -direction;
   light.free_path_m = std::max(located.height, 0.0) / cosine;
   return light;
@@ -285,7 +292,7 @@ std::optional<ProjectorLight> ProjectorLighting::LightAt(const Eigen::Vector3d& 
                                                          const Eigen::Vector3d* normal) const {
   Located located;
   if (!Locate(point, normal, &located)) return std::nullopt;
-  return Finish(located, projector_.pattern.Sample(located.pixel));
+  return Finish(located, pattern16_.Sample(located.pixel));
 }
 
 void ProjectorLighting::LightBatch(const Eigen::Vector3d* points, const Eigen::Vector3d* normals,
@@ -299,7 +306,7 @@ void ProjectorLighting::LightBatch(const Eigen::Vector3d* points, const Eigen::V
   }
   // Independent lookups back to back: the out-of-order core overlaps their cache misses.
   for (int lane = 0; lane < count; ++lane) {
-    values[lane] = found[lane] ? projector_.pattern.Sample(located[lane].pixel) : 0.0f;
+    values[lane] = found[lane] ? pattern16_.Sample(located[lane].pixel) : 0.0f;
   }
   for (int lane = 0; lane < count; ++lane) {
     lit[lane] = false;

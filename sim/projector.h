@@ -75,13 +75,28 @@ struct ProjectorLight {
   double free_path_m = 0.0;              // length of the path from the point that must be free
 };
 
+// A pattern stored as 16-bit fixed point (value = q / 65535, within 7.7e-6 of the float
+// pattern) for the renderer's lookups: half the memory of the float pattern, so more of the
+// patterns stay in the caches. Sample is ProjectorPattern::Sample on these values.
+struct Pattern16 {
+  int width = 0;
+  int height = 0;
+  std::vector<uint16_t> values;
+  static constexpr float kScale = 1.0f / 65535.0f;
+  explicit Pattern16(const ProjectorPattern& pattern);
+  float Sample(const Eigen::Vector2d& pixel) const;
+};
+
 // A projector prepared for many light queries: everything that does not depend on the point
-// is computed once (the quaternion's scale, the projector's centre and the plate's normal as
-// calib/refractive_camera.h's RefractiveProject computes them per call, the inverse rotation),
-// and the per-point arithmetic is exactly that of calib's PinholeProject / RefractiveProject,
-// operation for operation, so the light is bit-identical to the calibration model's (tested).
-// A projector without distortion skips the Brown-Conrady polynomial, whose value is then
-// exactly the identity.
+// is computed once (the rotation matrix, the projector's centre, the plate's normal and the
+// camera-to-glass distance of calib/refractive_camera.h's RefractiveProject, a 16-bit copy of
+// the pattern). The per-point arithmetic is that of calib's PinholeProject and
+// RefractiveProject, with a matrix for the quaternion and reciprocals for repeated divisions;
+// the refractive Newton solve stops once its step moves the ray's aim by < 1 um (the error
+// left is then < 1e-12 m, Newton being quadratic), and the light below the glass arrives along
+// the solved ray itself instead of the pattern pixel's ray unprojected again (the same ray,
+// exactly). The light agrees with the calibration models to ~1e-5 of the pattern's range
+// (the 16-bit pattern) and 1e-12 in direction (tested in render_tolerance_test.cc).
 class ProjectorLighting {
  public:
   // `plate` is needed for projectors below the glass (InvalidArgument otherwise) and must
@@ -104,11 +119,13 @@ class ProjectorLighting {
 
  private:
   // Where a point's light comes from in the pattern: the projector pixel and, for a projector
-  // below the glass, the point moved onto the glass top if it came out a hair below it.
+  // below the glass, the point moved onto the glass top if it came out a hair below it, and
+  // the unit direction in air of the light ray that reaches it.
   struct Located {
     Eigen::Vector2d pixel;
     Eigen::Vector3d point;
-    double height = 0.0;  // below: the point's height above the glass top
+    Eigen::Vector3d direction;  // below: unit, from the projector, in air below the plate
+    double height = 0.0;        // below: the point's height above the glass top
   };
   bool Locate(const Eigen::Vector3d& point, const Eigen::Vector3d* normal, Located* out) const;
   bool LocateAbove(const Eigen::Vector3d& point, Located* out) const;
@@ -122,16 +139,16 @@ class ProjectorLighting {
   const GlassPlate* plate_;
   double transmittance_;
   std::array<double, kPinholeNumParams> intrinsics_;
-  double quaternion_[4];
-  double quaternion_scale_;  // 2 / |q|^2, as calib's QuaternionRotate computes it
-  Eigen::Quaterniond world_from_projector_;  // projector_from_world.rotation.inverse()
-  std::array<double, kPlateNumParams> plate_params_{};
-  Eigen::Vector3d center_;
-  bool undistorted_;  // all distortion coefficients zero: unprojection is K^-1
-  // RefractiveProject's per-call constants (below the glass only).
-  double refract_center_[3] = {0.0, 0.0, 0.0};  // centre as -R^T t by QuaternionRotate
-  double refract_normal_[3] = {0.0, 0.0, 1.0};  // the plate normal, normalised
-  double refract_a_ = 0.0;                      // centre to the glass bottom, metres
+  double inverse_focal_[2] = {1.0, 1.0};  // 1 / fx, 1 / fy
+  Eigen::Matrix3d rotation_;              // projector_from_world as a matrix
+  Eigen::Vector3d translation_;           // projector_from_world's translation
+  Eigen::Vector3d center_;                // projector centre in the world, -R^T t
+  double reference_distance2_ = 0.0;      // reference_distance_m^2, for the falloff
+  bool undistorted_;  // all distortion coefficients zero: the polynomial is the identity
+  Pattern16 pattern16_;  // the pattern as 16-bit values (half the cache footprint)
+  // RefractiveProject's constants (below the glass only).
+  Eigen::Vector3d refract_normal_ = Eigen::Vector3d::UnitZ();  // the plate normal, unit
+  double refract_a_ = 0.0;  // centre to the glass bottom, metres
 };
 
 // One query: ProjectorLighting(projector, plate, glass_transmittance).LightAt(point).

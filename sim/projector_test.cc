@@ -60,17 +60,21 @@ Projector FlatProjector(CameraRole role, const Eigen::Vector3d& center) {
   return projector;
 }
 
+// The renderer looks the pattern up in 16 bits (sim/projector.h, Pattern16): a value of 0.5 is
+// off by at most half a step, 0.5 / 65535, i.e. this much relative.
+constexpr double kHalfValueTolerance = (0.5 / 65535.0) / 0.5;
+
 TEST(ProjectorTest, ProjectorAboveLightsWithInverseSquareFalloff) {
   const Projector projector = FlatProjector(CameraRole::kAbove, {0, 0, 0.4});
   const GlassPlate plate;
   const auto at_reference = ProjectorLightAt(projector, &plate, 0.9, {0, 0, 0});
   ASSERT_TRUE(at_reference.has_value());
-  EXPECT_NEAR(at_reference->irradiance, 2.0 * 0.5, 1e-6);
+  EXPECT_NEAR(at_reference->irradiance, 2.0 * 0.5, 2.0 * 0.5 * kHalfValueTolerance);
   EXPECT_NEAR((at_reference->to_light - Eigen::Vector3d::UnitZ()).norm(), 0.0, 1e-12);
   EXPECT_NEAR(at_reference->free_path_m, 0.4, 1e-12);
   const auto closer = ProjectorLightAt(projector, &plate, 0.9, {0, 0, 0.2});
   ASSERT_TRUE(closer.has_value());
-  EXPECT_NEAR(closer->irradiance, 4.0 * 2.0 * 0.5, 1e-6);
+  EXPECT_NEAR(closer->irradiance, 4.0 * 2.0 * 0.5, 4.0 * 2.0 * 0.5 * kHalfValueTolerance);
   // Outside the pattern, behind the projector, below the glass: no light.
   EXPECT_FALSE(ProjectorLightAt(projector, &plate, 0.9, {1.0, 0, 0}).has_value());
   EXPECT_FALSE(ProjectorLightAt(projector, &plate, 0.9, {0, 0, 0.5}).has_value());
@@ -98,12 +102,11 @@ TEST(ProjectorTest, ProjectorBelowLightsAlongTheRefractedPath) {
   // Not the straight line to the projector: refraction bends it.
   const Eigen::Vector3d straight = (projector.center_in_world() - point).normalized();
   EXPECT_GT(std::acos(std::min(1.0, straight.dot(light->to_light))), 1e-4);
-  EXPECT_NEAR(light->irradiance,
-              2.0 * 0.5 * 0.9 *
-                  std::pow(projector.reference_distance_m /
-                               (point - projector.center_in_world()).norm(),
-                           2),
-              1e-9);
+  const double expected = 2.0 * 0.5 * 0.9 *
+                          std::pow(projector.reference_distance_m /
+                                       (point - projector.center_in_world()).norm(),
+                                   2);
+  EXPECT_NEAR(light->irradiance, expected, expected * kHalfValueTolerance);
   EXPECT_THROW(ProjectorLightAt(projector, nullptr, 0.9, point), InvalidArgument);
   EXPECT_FALSE(ProjectorLightAt(projector, &plate, 0.9, {0, 0, -0.005}).has_value());
 }

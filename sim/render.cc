@@ -184,9 +184,11 @@ CameraRender RenderOneCamera(const EmbreeScene& embree, const SceneTracer& trace
   AllocateGroundTruth(width, height, options, &render);
   const double gain = options.sensor.gain_dn / samples;
 
+  // The unit ray through sensor position (u, v); one reciprocal instead of three divisions.
   auto direction_at = [&](double u, double v) {
     const Eigen::Vector2d xy = table.Normalized(u, v);
-    return Eigen::Vector3d(world_from_cam * Eigen::Vector3d(xy.x(), xy.y(), 1.0)).normalized();
+    const Eigen::Vector3d d = world_from_cam * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    return Eigen::Vector3d(d * (1.0 / d.norm()));
   };
 
   // Pass 1: one ray through every pixel centre (ground truth, and the class of what it sees).

@@ -106,26 +106,32 @@ SceneTracer::GlassOrigin SceneTracer::PrepareGlassOrigin(const Eigen::Vector3d& 
 
 bool SceneTracer::PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                             Eigen::Vector3d* exit, Eigen::Vector3d* direction_out) const {
-  // calib's RefractThroughPlate from its point-dependent part on, operation for operation.
+  // calib's RefractThroughPlate for a unit direction, with Snell's law written out once: the
+  // ray enters the bottom surface at cos_air, crosses the glass at cos_glass, and the top
+  // surface, parallel to it, turns it back to its direction in air (refracting with the
+  // inverse ratio undoes the first refraction), so direction_out = direction.
   const SlabConstants& slab = plate_->normal.dot(direction) > 0.0 ? slab_up_ : slab_down_;
   const double* o = origin.data();
   const double* d = direction.data();
-  const double inverse_length = 1.0 / std::sqrt(internal::Dot3(d, d));
-  const double d_air[3] = {d[0] * inverse_length, d[1] * inverse_length, d[2] * inverse_length};
   const double gap = slab.bottom - internal::Dot3(slab.normal, o);
   if (!(gap > 0.0)) return false;
-  const double cos_air = internal::Dot3(slab.normal, d_air);
+  const double cos_air = internal::Dot3(slab.normal, d);
   if (!(cos_air > 0.0)) return false;
-  double d_glass[3];
-  if (!internal::Refract(d_air, slab.normal, eta_into_glass_, d_glass)) return false;
-  if (!internal::Refract(d_glass, slab.normal, plate_->refractive_index,
-                         direction_out->data())) {
-    return false;
-  }
-  const double s_air = gap / cos_air;
-  const double s_glass = slab.thickness / internal::Dot3(slab.normal, d_glass);
+  const double eta = eta_into_glass_;
+  const double sin2_glass = eta * eta * (1.0 - cos_air * cos_air);
+  if (!(sin2_glass < 1.0)) return false;
+  const double cos_glass = std::sqrt(1.0 - sin2_glass);
+  const double along_normal = cos_glass - eta * cos_air;
+  // Path lengths gap / cos_air in air and thickness / cos_glass in the glass, one division.
+  const double inverse = 1.0 / (cos_air * cos_glass);
+  const double s_air = gap * cos_glass * inverse;
+  const double s_glass = slab.thickness * cos_air * inverse;
   double* top = exit->data();
-  for (int i = 0; i < 3; ++i) top[i] = o[i] + s_air * d_air[i] + s_glass * d_glass[i];
+  for (int i = 0; i < 3; ++i) {
+    const double d_glass = eta * d[i] + along_normal * slab.normal[i];
+    top[i] = o[i] + s_air * d[i] + s_glass * d_glass;
+  }
+  *direction_out = direction;
   return InsideOutline(*exit);
 }
 

@@ -78,8 +78,10 @@ class SceneTracer {
   // EscapesBelow; such first segments need no BVH query (Embree would report a miss).
   bool ClearBelowGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                        double t_glass) const;
-  // Refracts a ray that enters the plate through both surfaces: where it leaves and its new
-  // direction; false if it leaves through the plate's edge (into the frame).
+  // Refracts a ray (unit `direction`) that enters the plate through both surfaces: where it
+  // leaves and its direction there (the slab is parallel: the same as in air); false if it
+  // leaves through the plate's edge (into the frame). RefractThroughPlate's result within
+  // 1e-12 m (render_tolerance_test.cc).
   bool PassGlass(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                  Eigen::Vector3d* exit, Eigen::Vector3d* direction_out) const;
 

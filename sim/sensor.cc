@@ -23,22 +23,24 @@ void SensorOptions::Check() const {
 namespace {
 
 // One row of the sensor: shot and read noise, rounding, clipping. `first_pixel` is the index
-// of the row's first pixel in the image (the noise key).
+// of the row's first pixel in the image (the noise key). The two noises are the two
+// independent deviates of one Box-Muller draw (render_random::NormalPair).
 void ConvertRow(const float* in, int width, uint64_t first_pixel, const SensorOptions& options,
                 double inverse_gain, uint64_t seed, uint8_t* out) {
   for (int x = 0; x < width; ++x) {
     double value = std::max(0.0, static_cast<double>(in[x]));
     if (options.noise) {
       const uint64_t key = render_random::Hash(seed, first_pixel + static_cast<uint64_t>(x));
-      const double shot = std::sqrt(value * inverse_gain) *
-                          render_random::Normal(render_random::Mix(key),
-                                                render_random::Mix(key + 1));
-      const double read = options.read_noise_dn *
-                          render_random::Normal(render_random::Mix(key + 2),
-                                                render_random::Mix(key + 3));
-      value += shot + read;
+      double shot_normal, read_normal;
+      render_random::NormalPair(render_random::Mix(key), render_random::Mix(key + 1),
+                                &shot_normal, &read_normal);
+      value += std::sqrt(value * inverse_gain) * shot_normal +
+               options.read_noise_dn * read_normal;
     }
-    out[x] = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+    // Round half up and clip to [0, 255]: std::lround's value for every input but those within
+    // 2^-54 below 0.5, by a truncation instead of a library call.
+    value = std::min(std::max(value, 0.0), 255.0);
+    out[x] = static_cast<uint8_t>(static_cast<int>(value + 0.5));
   }
 }
 
