@@ -15,6 +15,7 @@ namespace footscan {
 void FusionOptions::Check() const {
   tsdf.Check();
   contact.Check();
+  snap.Check();
   OptionChecker("FusionOptions")
       .That("mesh_step_voxels", mesh_step_voxels, mesh_step_voxels == 1 || mesh_step_voxels == 2,
             "must be 1 or 2");
@@ -38,9 +39,10 @@ std::string FusionSummary::BriefReport() const {
 }
 
 std::string FusionSummary::FullReport() const {
-  return fmt::format("{}\n  {}\n  {}\n  {}, {} triangles skipped, {} cut and {} removed at the cap\n  {}",
-                     BriefReport(), tsdf.BriefReport(), contact.BriefReport(), marching.BriefReport(), skipped_faces,
-                     cut_faces, removed_above_cap, cleanup.BriefReport());
+  return fmt::format(
+      "{}\n  {}\n  {}\n  {}, {} triangles skipped, {} cut and {} removed at the cap\n  {}\n  {}",
+      BriefReport(), tsdf.BriefReport(), contact.BriefReport(), marching.BriefReport(),
+      skipped_faces, cut_faces, removed_above_cap, snap.BriefReport(), cleanup.BriefReport());
 }
 
 void CheckDepthMapsAgainstRig(const Rig& rig, const std::vector<DepthMap>& depth_maps) {
@@ -101,11 +103,31 @@ FusionResult FuseDepthMaps(const Rig& rig, const std::vector<DepthMap>& depth_ma
   const double build_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_build).count();
   s.marching.seconds += build_seconds;
+  // The underside onto the glass up to the rim the cameras under it see: before decimation
+  // with the rim edges split (the quadrics then keep the flat patch and its edge), and again
+  // after it for the vertices decimation moved (recon/glass_snap.h).
+  GlassContactMap contact_map;
+  if (options.tsdf.glass_floor && options.snap.enabled) {
+    const auto t_snap = std::chrono::steady_clock::now();
+    contact_map = GlassContactMap(depth_maps, options.snap);
+    s.snap = SnapToGlassContact(built.mesh, contact_map, options.snap, /*split_rim=*/true);
+    s.snap.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_snap).count();
+    s.marching.seconds += s.snap.seconds;
+  }
   MeshCleanupOptions cleanup = options.cleanup;
   cleanup.glass_z_m = 0.0;
   cleanup.cap_height_m = options.cap_height_m;
   CleanedMesh cleaned = CleanupMesh(std::move(built.mesh), cleanup);
   s.cleanup = cleaned.summary;
+  if (!contact_map.empty()) {
+    const GlassSnapSummary after =
+        SnapToGlassContact(cleaned.mesh, contact_map, options.snap, /*split_rim=*/false);
+    s.snap.snapped_vertices += after.snapped_vertices;
+    s.snap.kept_vertices += after.kept_vertices;
+    s.snap.seconds += after.seconds;
+    s.cleanup.seconds += after.seconds;
+  }
   result.mesh = std::move(cleaned.mesh);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   FOOTSCAN_LOG_DEBUG("recon", "{}", s.FullReport());

@@ -18,6 +18,7 @@
 #include "core/mesh.h"
 #include "recon/depth_map.h"
 #include "recon/glass_contact.h"
+#include "recon/glass_snap.h"
 #include "recon/marching_cubes.h"
 #include "recon/mesh_cleanup.h"
 #include "recon/tsdf.h"
@@ -30,6 +31,8 @@ struct FusionOptions {
                                    // (2: 4x fewer triangles, decimation 6x faster), {1, 2}
   GlassContactOptions contact;     // the surface exactly on the glass where the cameras under
                                    // it see the sole touch it (with tsdf.glass_floor only)
+  GlassSnapOptions snap;           // the mesh's underside onto the glass up to the contact rim
+                                   // (with tsdf.glass_floor only)
   MarchingCubesOptions marching;   // weight below which a voxel counts as unobserved
   MeshCleanupOptions cleanup;      // components, holes, decimation, glass clamp
   double cap_height_m = std::numeric_limits<double>::quiet_NaN();  // cut the mesh at this
@@ -44,6 +47,7 @@ struct FusionSummary {
   GlassContactSummary contact;
   MarchingCubesSummary marching;
   size_t skipped_faces = 0;  // marching triangles OpenMesh could not add (non-manifold)
+  GlassSnapSummary snap;     // before and after decimation (its time: in marching and cleanup)
   size_t cut_faces = 0;      // triangles split by the cap plane (0 without a cap)
   size_t removed_above_cap = 0;  // triangles above it
   MeshCleanupSummary cleanup;
