@@ -5,8 +5,9 @@
 #   make asan    every test under AddressSanitizer + UndefinedBehaviorSanitizer (build/asan, clang)
 #   make tsan    the capture tests under ThreadSanitizer (build/tsan; TSAN_LABEL='capture|pipeline' adds the batch executor's)
 #   make fuzz    builds the libFuzzer targets (build/asan) and runs each for FUZZ_SECONDS
-# CI (.ci/run) calls make test, then ci-asan, ci-tsan and ci-fuzz: the same jobs building only
-# the targets they run. docs/reliability.md describes them.
+# CI (.ci/run) calls make test, then ci-asan-shard (core|drivers|capture plus a rotating group of
+# the other labels), ci-fuzz and ci-tsan, and in one rotating slot ci-tsan-batch: the same jobs
+# building only the targets they run. docs/reliability.md describes them.
 # Build tree: build/release (Ninja, Release, -Werror). JOBS defaults to the number of cores.
 
 JOBS ?= $(shell nproc)
@@ -93,8 +94,9 @@ ASAN_ENV = ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=0:malloc_
 # Rotating shard (CI): a run takes ASAN_BASE_LABELS plus one of the ASAN_SHARDS label groups
 # (space-separated). ASAN_SHARD=auto picks group (number of commits of HEAD) mod (number of
 # groups) (tools/ci/rotation-slot.sh), so the CI runs of consecutive commits cycle through
-# every group and N runs cover the whole suite; ASAN_SHARD=<k> picks group k (0-based). The footscan command and the models are
-# built only for a group whose tests run them (ASAN_COMMAND_LABELS). `make asan` and a plain
+# every group and N runs cover the whole suite; ASAN_SHARD=<k> picks group k (0-based). The
+# footscan command and the models are built only for a group whose tests run them
+# (ASAN_COMMAND_LABELS). `make asan` and a plain
 # `make ci-asan` run everything. docs/reliability-asan.md: the groups' measured costs.
 ASAN_BASE_LABELS ?= core|drivers|capture
 ASAN_SHARDS ?= calib|recon fitting|sim pipeline|report|viewer|tools|tests
