@@ -57,8 +57,9 @@ struct CalibSceneOptions {
   double image_margin_px = 10.0;       // every corner this far inside the image, >= 0
   int max_attempts = 200;              // redraws per pose before giving up, >= 1
   // Share of a camera's poses over an image corner, [0, 1]. 0 (the default) keeps the scenes
-  // of earlier sessions bit for bit (the demo's): 2/3 is not yet validated on a rendered
-  // session (docs/calibration.md, session 5).
+  // of earlier sessions bit for bit (the demo's). Rendered at 2/3 (48 poses), `footscan
+  // calibrate` settles in a wrong minimum (0.53 px, centres 4.9 mm off):
+  // docs/calibration-rendered-edge.md.
   double edge_fraction = 0.0;
   double edge_min_distance_m = 0.24;   // edge pose (camera above): board centre distance, m, > 0
   double edge_max_distance_m = 0.36;   // metres, > edge_min_distance_m
