@@ -90,9 +90,12 @@ class RefractiveCornerCost {
       const T upright[kPlateNumParams] = {normal[0], normal[1], normal[2], offset[0], thickness[0]};
       FlippedPlate(upright, plate);
     }
+    // Corners down to half the thickness below the top are projected as above it: a board
+    // lying on the glass may settle microns into it (the noise), and is never dropped for it.
     T projected[2];
     if (RefractiveProject(intrinsics, cam_from_world, cam_from_world + 4, plate,
-                          refractive_index_, point, projected) != ProjectionStatus::kOk) {
+                          refractive_index_, point, projected,
+                          -0.5 * internal::ScalarPart(thickness[0])) != ProjectionStatus::kOk) {
       return false;
     }
     residual[0] = T(pixel_.x()) - projected[0];

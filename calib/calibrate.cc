@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "calib/plate_crossing.h"
+#include "calib/refractive_pnp.h"
 #include "calib/view_consensus.h"
 #include "calib/view_graph.h"
 #include "core/error.h"
@@ -34,6 +35,7 @@ struct CameraInit {
   BrownConradyIntrinsics intrinsics;
   double rms_px = 0.0;
   std::vector<ViewGraphEdge> edges;
+  std::vector<int> view_indices;  // per edge: its view in CalibrationData::views
 };
 
 // Zhang's initialisation on one camera's views, in each face's own frame (z = 0), and the
@@ -116,6 +118,7 @@ CameraInit InitializeCamera(const CalibrationData& data, int camera_index,
     if (views[v]->detection.face == BoardFace::kBack) cam_from_front = cam_from_front * back_from_front;
     init.edges.push_back({camera_index, views[v]->frame_index, cam_from_front,
                           static_cast<int>(views[v]->detection.size())});
+    init.view_indices.push_back(static_cast<int>(views[v] - data.views.data()));
   }
   return init;
 }
@@ -149,6 +152,28 @@ double MedianResidual(const BundleResult& result) {
   return norms[norms.size() / 2];
 }
 
+// Sets the chained cam_from_world and world_from_board of `graph` as the start of `input`, and
+// which poses are held under the glass (their chained centre below the plate's middle).
+void ApplyViewGraph(const CalibrationData& data, const ViewGraphInitialization& graph,
+                    const CalibrateOptions& options, BundleInput* input) {
+  for (size_t c = 0; c < input->cameras.size(); ++c) {
+    input->cameras[c].cam_from_world = graph.cam_from_world[c];
+  }
+  input->world_from_board.resize(data.num_frames);
+  for (int f = 0; f < data.num_frames; ++f) {
+    input->world_from_board[f] = graph.world_from_board[f].value_or(Rigid3d::Identity());
+  }
+  if (!input->plate || options.world != WorldFrame::kBoardOnGlass) return;
+  // Boards held under the glass are seen through the glass from above.
+  const Eigen::Vector3d center(0.5 * data.board.PatternWidth(), 0.5 * data.board.PatternHeight(),
+                               0.5 * data.board.Thickness());
+  input->pose_below_glass.assign(data.num_frames, false);
+  for (int f = 0; f < data.num_frames; ++f) {
+    input->pose_below_glass[f] = graph.world_from_board[f] && f != input->fixed_pose &&
+                                 BelowGlassMiddle(*input->plate, *graph.world_from_board[f] * center);
+  }
+}
+
 }  // namespace
 
 void CalibrateOptions::Check() const {
@@ -158,6 +183,7 @@ void CalibrateOptions::Check() const {
   check.InRange("init_fix_k3", init_fix_k3, 0, 1);
   check.GreaterEqual("init_max_views", init_max_views, 3);
   check.GreaterEqual("consensus_rounds", consensus_rounds, 0);
+  check.GreaterEqual("glass_init_rounds", glass_init_rounds, 0);
 }
 
 CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptions& options,
@@ -171,12 +197,14 @@ CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptio
   input.plate = data.plate;
   input.cameras = data.cameras;
   std::vector<ViewGraphEdge> edges;
+  std::vector<int> view_of_edge;
   std::vector<std::string> names;
   for (int c = 0; c < num_cameras; ++c) {
     const CameraInit init = InitializeCamera(data, c, options);
     input.cameras[c].intrinsics = init.intrinsics;
     result.init_rms_px += init.rms_px / num_cameras;
     edges.insert(edges.end(), init.edges.begin(), init.edges.end());
+    view_of_edge.insert(view_of_edge.end(), init.view_indices.begin(), init.view_indices.end());
     names.push_back(data.cameras[c].name);
     FOOTSCAN_LOG_INFO("calib", "camera {}: initial RMS {:.3f} px over {} views, fx {:.1f}",
                       data.cameras[c].name, init.rms_px, init.edges.size(), init.intrinsics.fx);
@@ -201,23 +229,26 @@ CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptio
     root.camera_index = 0;
     input.fixed_camera = 0;
   }
-  const ViewGraphInitialization graph =
+  ViewGraphInitialization graph =
       InitializeFromViewGraph(num_cameras, data.num_frames, edges, root, names);
-  for (int c = 0; c < num_cameras; ++c) input.cameras[c].cam_from_world = graph.cam_from_world[c];
-  input.world_from_board.resize(data.num_frames);
-  for (int f = 0; f < data.num_frames; ++f) {
-    input.world_from_board[f] = graph.world_from_board[f].value_or(Rigid3d::Identity());
-  }
+  ApplyViewGraph(data, graph, options, &input);
+  // The consensus start (below) re-selects among the pinhole poses, scored by pinhole
+  // projection, from this chaining: as measured before the refractive refinement existed.
+  const std::vector<ViewGraphEdge> pinhole_edges = edges;
+  BundleInput pinhole_input = input;
   if (input.plate && options.world == WorldFrame::kBoardOnGlass) {
-    // Boards held under the glass (their initial centre below the plate's middle) are seen
-    // through the glass from above; the initial poses are within millimetres.
-    const Eigen::Vector3d center(0.5 * data.board.PatternWidth(), 0.5 * data.board.PatternHeight(),
-                                 0.5 * data.board.Thickness());
-    input.pose_below_glass.resize(data.num_frames);
-    for (int f = 0; f < data.num_frames; ++f) {
-      input.pose_below_glass[f] =
-          graph.world_from_board[f] && f != input.fixed_pose &&
-          BelowGlassMiddle(*input.plate, *graph.world_from_board[f] * center);
+    // The views through the glass were taken for pinhole views by PnP: refine their poses
+    // through the slab (calib/refractive_pnp.h) and chain again, from the pinhole poses each
+    // round with the normals and sides of the glass of the last chaining.
+    for (int round = 0; round < options.glass_init_rounds; ++round) {
+      edges = pinhole_edges;
+      const GlassViewRefinement refinement = RefineEdgesThroughGlass(
+          data, *input.plate, input.cameras, input.pose_below_glass, view_of_edge, &edges);
+      graph = InitializeFromViewGraph(num_cameras, data.num_frames, edges, root, names);
+      ApplyViewGraph(data, graph, options, &input);
+      FOOTSCAN_LOG_INFO("calib", "views through the glass: {} refined ({} failed), median board "
+                                 "shift {:.2f} mm",
+                        refinement.num_refined, refinement.num_failed, refinement.median_shift_mm);
     }
   }
   for (const CalibrationView& view : data.views) {
@@ -226,14 +257,15 @@ CalibrationResult CalibrateRig(const CalibrationData& data, const CalibrateOptio
                                     view.detection.corner_ids[i], view.detection.pixels[i]});
     }
   }
+  pinhole_input.observations = input.observations;
   result.bundle = RunBundleAdjustment(input, options.bundle);
   if (options.consensus_rounds > 0) {
     // A second start from the consensus re-selection of the chained poses
     // (calib/view_consensus.h); the solution with the smaller median residual over all
     // observations is kept (each start alone lands in a wrong minimum on some data sets).
-    BundleInput consensus_input = input;
+    BundleInput consensus_input = std::move(pinhole_input);
     const ConsensusSummary consensus =
-        RefineByConsensus(data, edges, options.consensus_rounds, &consensus_input);
+        RefineByConsensus(data, pinhole_edges, options.consensus_rounds, &consensus_input);
     BundleResult second = RunBundleAdjustment(consensus_input, options.bundle);
     const double first_median = MedianResidual(result.bundle);
     const double second_median = MedianResidual(second);

@@ -57,6 +57,9 @@ struct CalibrateOptions {
   int init_fix_k3 = 1;               // 1: hold k3 = 0 in the initial calibrateCamera
   int init_max_views = 30;           // views per camera for the initial calibrateCamera, >= 3
   int consensus_rounds = 3;  // > 0: also solve from the consensus start (view_consensus.h), >= 0
+  // Rounds of refining the views through the glass refractively and chaining again
+  // (calib/refractive_pnp.h) before the adjustment; 0: pinhole PnP poses only, >= 0.
+  int glass_init_rounds = 2;
 
   void Check() const;
 };

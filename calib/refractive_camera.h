@@ -71,11 +71,15 @@ bool Refract(const T* d, const T* m, double eta, T* out) {
 
 // Projects a world point seen through the plate into a camera under it. Returns kOk and the
 // pixel, or why the point cannot be seen (kCameraNotBelowGlass, kPointBelowGlassTop,
-// kBehindCamera, kNoConvergence). A point on the top surface (contact) is visible.
+// kBehindCamera, kNoConvergence). A point on the top surface (contact) is visible; so is one
+// down to `min_point_height_m` below it (default 1 nm of rounding), projected by the same
+// formula continued smoothly (the bundle adjustment lets a board lying on the glass settle
+// microns into it, where the noise puts it, instead of stopping at the surface).
 template <typename T>
 ProjectionStatus RefractiveProject(const T* intrinsics, const T* cam_from_world_q,
                                    const T* cam_from_world_t, const T* plate,
-                                   double refractive_index, const T* point_in_world, T* pixel) {
+                                   double refractive_index, const T* point_in_world, T* pixel,
+                                   double min_point_height_m = -1e-9) {
   using std::sqrt;
   // Camera centre in the world: -R^T t.
   const T q_inverse[4] = {-cam_from_world_q[0], -cam_from_world_q[1], -cam_from_world_q[2],
@@ -91,8 +95,8 @@ ProjectionStatus RefractiveProject(const T* intrinsics, const T* cam_from_world_
   const T a = offset - thickness - internal::Dot3(normal, center);
   if (!(a > T(0))) return ProjectionStatus::kCameraNotBelowGlass;
   const T b = internal::Dot3(normal, point_in_world) - offset;
-  // Points on the top surface (the sole in contact) are visible; allow 1 nm of rounding.
-  if (internal::ScalarPart(b) < -1e-9) return ProjectionStatus::kPointBelowGlassTop;
+  if (internal::ScalarPart(b) < min_point_height_m) return ProjectionStatus::kPointBelowGlassTop;
+  if (!(internal::ScalarPart(a + b) > 0.0)) return ProjectionStatus::kPointBelowGlassTop;
 
   const T relative[3] = {point_in_world[0] - center[0], point_in_world[1] - center[1],
                          point_in_world[2] - center[2]};
