@@ -246,6 +246,23 @@ int EffectiveBatchSize(const DeformerTrainOptions& options, int num_train) {
   return std::max(1, std::min(options.batch_size, std::max(8, per_epoch)));
 }
 
+// Early-stopping patience in epochs: options.patience, longer when a small training split's
+// epochs have so few Adam steps that `patience` epochs would be fewer than
+// min_patience_steps (the validation loss of a few held-out frames has plateaus of that
+// length; with 3 steps per epoch, 30 epochs were 90 steps).
+int EffectivePatience(const DeformerTrainOptions& options, int num_train, int batch_size) {
+  const int steps_per_epoch = std::max(1, (num_train + batch_size - 1) / batch_size);
+  const int from_steps = (options.min_patience_steps + steps_per_epoch - 1) / steps_per_epoch;
+  return std::max(options.patience, from_steps);
+}
+
+// The decoupled weight decay: a fixed part and one inversely proportional to the training
+// samples (the loss is a mean over samples, so a Gaussian prior's weight relative to it falls
+// as 1 / N; MAP estimation).
+double EffectiveWeightDecay(const DeformerTrainOptions& options, int num_train) {
+  return options.weight_decay + options.weight_decay_samples / std::max(num_train, 1);
+}
+
 // One chunk's buffers for a minibatch gradient.
 struct Chunk {
   Matrix<float> x, t;
@@ -343,7 +360,8 @@ class Trainer {
   const DeformerTrainOptions& options_;
   const Prepared& train_;
   int batch_size_ = 1;
-  float decay_ = static_cast<float>(options_.weight_decay);
+  float decay_ =
+      static_cast<float>(EffectiveWeightDecay(options_, static_cast<int>(train_.x.cols())));
   MlpLayers<float> mlp_;
   double slope_;
   Vector<float> row_mask_;
@@ -370,9 +388,11 @@ void DeformerTrainOptions::Check() const {
              learning_rate_decay > 0.0 && learning_rate_decay <= 1.0, "must be in (0, 1]");
   check.InRange("validation_fraction", validation_fraction, 0.0, 0.9);
   check.GreaterEqual("patience", patience, 1);
+  check.GreaterEqual("min_patience_steps", min_patience_steps, 0);
   check.InRange("min_improvement", min_improvement, 0.0, 0.5);
   check.InRange("threads", threads, 0, 4096);
   check.GreaterEqual("weight_decay", weight_decay, 0.0);
+  check.GreaterEqual("weight_decay_samples", weight_decay_samples, 0.0);
   check.InRange("min_batches_per_epoch", min_batches_per_epoch, 1, 1000000);
 }
 
@@ -398,7 +418,9 @@ nlohmann::json DeformerTrainSummary::ToJson() const {
           {"validation_samples", validation_samples},
           {"validation_groups", validation_groups},
           {"constant_inputs", constant_inputs},
-          {"batch_size", batch_size}};
+          {"batch_size", batch_size},
+          {"patience", patience},
+          {"weight_decay", weight_decay}};
 }
 
 DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
@@ -428,6 +450,8 @@ DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
   summary.validation_groups = split.validation_groups;
   summary.constant_inputs = static_cast<int>(zeroed_inputs.size());
   summary.batch_size = EffectiveBatchSize(options, summary.train_samples);
+  summary.weight_decay = EffectiveWeightDecay(options, summary.train_samples);
+  summary.patience = EffectivePatience(options, summary.train_samples, summary.batch_size);
   const double scale = network.output_scale_m();
   tbb::task_arena arena(options.threads > 0 ? options.threads : NumThreads());
   arena.execute([&] {
@@ -471,7 +495,7 @@ DeformerTrainSummary TrainDeformer(const DeformerDataset& dataset,
         progress->SetStatus(status);
         progress->Advance();
       }
-      if (since_best >= options.patience) {
+      if (since_best >= summary.patience) {
         summary.stopped_early = epoch + 1 < options.max_epochs;
         break;
       }

@@ -54,11 +54,17 @@ struct DeformerTrainOptions {
                                      // frames of a single group), in [0, 0.9]
   bool allow_no_validation = false;  // true: validation_fraction = 0 is accepted (no held-out
                                      // samples, the training loss decides); else an error
-  double weight_decay = 0.05;        // decoupled weight decay (AdamW) on the weights, not the
-                                     // biases: w -= alpha * weight_decay * w per step, >= 0
+  double weight_decay = 0.0;         // decoupled weight decay (AdamW) on the weights, not the
+                                     // biases: w -= alpha * decay * w per step, with decay =
+                                     // weight_decay + weight_decay_samples / (training samples)
+  double weight_decay_samples = 230.0;  // the decay's part that falls with the data set's size
+                                        // (a Gaussian prior against a mean loss): 10 for the
+                                        // demo's 23 samples, 0.2 for 1,200; >= 0
   int min_batches_per_epoch = 4;     // the minibatch shrinks (down to 8 samples) so that an
                                      // epoch of a small training split has this many steps, >= 1
   int patience = 30;                 // epochs without a better validation loss before stopping
+  int min_patience_steps = 300;      // the patience is at least this many Adam steps (epochs of
+                                     // a small training split are a few steps), >= 0
   double min_improvement = 1e-4;     // relative decrease of the validation loss that counts
   bool normalize_inputs = true;      // set the network's input normalisation from the data
   uint64_t seed = 1;                 // shuffling and validation split
@@ -80,6 +86,8 @@ struct DeformerTrainSummary {
   int constant_inputs = 0;  // inputs constant or nearly so over the training split (spread
                             // below a quarter of the normalisation floor): first-layer weights 0
   int batch_size = 0;       // the minibatch size used (options.batch_size or smaller)
+  int patience = 0;         // the early-stopping patience used (epochs; >= options.patience)
+  double weight_decay = 0;  // the decay used (weight_decay + weight_decay_samples / samples)
 
   std::string BriefReport() const;
   nlohmann::json ToJson() const;

@@ -128,8 +128,10 @@ TEST(DeformerTraining, StopsEarlyOnNoiseAndRestoresTheBestEpoch) {
   const DeformerDataset data = MakeSyntheticDeformerDataset(synthetic);
   DeformerTrainOptions options = FastOptions();
   options.patience = 4;
+  options.min_patience_steps = 0;
   DeformerNetwork net(data.layout, SmallArchitecture(), 2);
   const DeformerTrainSummary summary = TrainDeformer(data, options, net);
+  EXPECT_EQ(summary.patience, 4);
   EXPECT_TRUE(summary.stopped_early);
   EXPECT_LT(summary.epochs_run, options.max_epochs);
   EXPECT_EQ(summary.best_epoch, summary.epochs_run - 1 - options.patience);
@@ -138,6 +140,24 @@ TEST(DeformerTraining, StopsEarlyOnNoiseAndRestoresTheBestEpoch) {
               1e-3 * summary.best_validation_rms_m);
   // Noise of 2 mm per coordinate: no network does much better than sqrt(3) x 2 mm per vertex.
   EXPECT_GT(summary.best_validation_rms_m, 3.0e-3);
+
+  // A small training split has few Adam steps per epoch: one group of 60 frames, its last 15
+  // held out, 45 trained in minibatches of 12 = 4 steps per epoch, so min_patience_steps = 40
+  // makes the patience 10 epochs instead of 4.
+  DeformerDataset small = data;
+  small.inputs.conservativeResize(Eigen::NoChange, 60);
+  small.targets.conservativeResize(Eigen::NoChange, 60);
+  small.groups.resize(60);
+  small.group_names.resize(1);
+  options.min_patience_steps = 40;
+  DeformerNetwork small_net(small.layout, SmallArchitecture(), 2);
+  const DeformerTrainSummary small_summary = TrainDeformer(small, options, small_net);
+  EXPECT_EQ(small_summary.train_samples, 45);
+  EXPECT_EQ(small_summary.batch_size, 12);
+  EXPECT_EQ(small_summary.patience, 10);
+  EXPECT_EQ(small_summary.ToJson()["patience"], 10);
+  EXPECT_TRUE(small_summary.stopped_early);
+  EXPECT_EQ(small_summary.best_epoch, small_summary.epochs_run - 1 - 10);
 }
 
 TEST(DeformerTraining, MaskedOutVerticesAreIgnoredAndNeverMoved) {
@@ -294,6 +314,7 @@ TEST(DeformerTraining, WeightDecayShrinksWeightsAndSmallSetsGetSmallBatches) {
   DeformerTrainOptions options = FastOptions();
   options.max_epochs = 15;
   options.patience = 100;
+  options.weight_decay_samples = 0.0;
   auto weight_norm = [&](double decay) {
     options.weight_decay = decay;
     DeformerNetwork net(data.layout, SmallArchitecture(), 4);
@@ -317,6 +338,9 @@ TEST(DeformerTraining, WeightDecayShrinksWeightsAndSmallSetsGetSmallBatches) {
   const DeformerTrainSummary summary = TrainDeformer(small, options, net);
   EXPECT_EQ(summary.train_samples, 30);
   EXPECT_EQ(summary.batch_size, 8);  // ceil(30 / 4) = 8 < batch_size 32
+  // The default decay falls with the training set: 230 / 30 samples.
+  EXPECT_NEAR(summary.weight_decay, 230.0 / 30.0, 1e-12);
+  EXPECT_EQ(summary.ToJson()["weight_decay"], summary.weight_decay);
 }
 
 class DeformerDatasetFileTest : public ::testing::Test {
