@@ -4,7 +4,7 @@
 // The subject has its closed shank (sim/subjects.h), so the truth and the render agree on the
 // surface there is. Asserts the issue's targets (accuracy median <= 0.3 mm, 95th percentile
 // <= 1.0 mm; completeness >= 95 % overall, >= 90 % on the sole; the sole within 0.2 mm of z = 0
-// where it touches the glass; those not met yet at their measured level), that ignoring
+// where it touches the glass; watertightness, not met yet, at its measured level), that ignoring
 // refraction puts the sole off by millimetres, resumability, per-frame failures and the CLI
 // round trip.
 #include <gmock/gmock.h>
@@ -191,12 +191,11 @@ RenderedSequence* ReconSimTest::sequence_ = nullptr;
 
 // Issue 8's targets on the rocking sequence, the foot measured below its leg cut (the subject
 // has a closed shank above it, sim/subjects.h; sim/recon_eval.h). Median and p95 accuracy,
-// completeness overall and on the sole are met and asserted at the target. Not met yet (issue 8
-// stays open; docs/reconstruction.md, 13 December 2026): contact height p95 (target 0.2 mm,
-// measured 0.30 mm, all of it within 2 mm of the contact rim) and watertightness (1 open loop per frame: the scan's top at the scan
-// volume's edge, on the shank, as the top cap is off by default). Those are asserted at the
-// measured level plus a margin, so a regression fails here; each bound moves to the target
-// when the stage reaches it.
+// completeness overall and on the sole, and the contact height (p95 0.12 mm since the glass
+// snap, recon/glass_snap.h; 0.30 mm with the glass contact vote alone) are met and asserted at
+// the target. Not met yet (issue 8 stays open; docs/reconstruction.md): watertightness (1 open
+// loop per frame: the scan's top at the scan volume's edge, on the shank, as the top cap is off
+// by default), asserted at the measured level plus a margin, so a regression fails here.
 TEST_F(ReconSimTest, RockingSequenceAccuracy) {
   const ResumedRun& run = Resumed();
   ASSERT_EQ(run.second.num_ok, 3u) << run.second.BriefReport();
@@ -204,20 +203,20 @@ TEST_F(ReconSimTest, RockingSequenceAccuracy) {
   ASSERT_EQ(eval.frames.size(), 3u);
   std::cout << eval.Report();
   const ReconEvalStats& all = eval.overall;
-  EXPECT_LE(all.accuracy_median_mm, 0.3);     // target (measured 0.087)
-  EXPECT_LE(all.accuracy_p95_mm, 1.0);        // target (measured 0.61)
+  EXPECT_LE(all.accuracy_median_mm, 0.3);     // target (measured 0.078)
+  EXPECT_LE(all.accuracy_p95_mm, 1.0);        // target (measured 0.617)
   EXPECT_GE(all.completeness, 0.95);          // target (measured 0.990)
   EXPECT_GE(all.completeness_sole, 0.90);     // target (measured 0.9993)
   EXPECT_GT(all.num_contact_vertices, 100u);
-  EXPECT_LE(all.contact_height_p95_mm, 0.4);  // measured 0.30 (target 0.2; 0.42 before the
-                                              // glass contact vote, recon/glass_contact.h)
-  // Away from the contact rim the surface is on the glass (the vote); the rest of the error is
-  // at the rim, where the true sole lifts off (docs/reconstruction.md).
+  EXPECT_LE(all.contact_height_p95_mm, 0.2);  // target (measured 0.123; 0.30 without the glass
+                                              // snap, 0.42 without the contact vote either)
+  // Away from the contact rim the surface is on the glass (the vote and the snap); what is left
+  // is within 2 mm of the rim, where the true sole lifts off (docs/reconstruction.md).
   size_t rim_vertices = 0;
   for (const RimBandStats& band : all.rim_bands) {
     rim_vertices += band.num_vertices;
     if (band.rim_min_mm >= 2.0 && band.num_vertices > 0) {
-      EXPECT_LE(band.height_p95_mm, 0.2) << band.rim_min_mm;  // measured 0.00-0.12
+      EXPECT_LE(band.height_p95_mm, 0.05) << band.rim_min_mm;  // measured 0.000-0.001
       EXPECT_LE(band.height_median_mm, 0.05) << band.rim_min_mm;  // measured 0.000
     }
   }
@@ -231,6 +230,11 @@ TEST_F(ReconSimTest, RockingSequenceAccuracy) {
   // band, where the inside views were (p95 3.4 mm without the shank), is accurate now.
   bool found_band = false;
   for (const HeightBandStats& band : all.height_bands) {
+    // The snap onto the glass must not pull the scan down where the sole is lifted: the lowest
+    // 5 mm stay as accurate as before it (p95 0.534 mm without the snap).
+    if (band.z_min_mm == 0.0) {
+      EXPECT_LE(band.accuracy_p95_mm, 0.6);  // measured 0.530
+    }
     if (band.z_min_mm != 50.0) continue;
     found_band = true;
     EXPECT_LE(band.accuracy_p95_mm, 0.8);  // measured 0.49
