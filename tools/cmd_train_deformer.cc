@@ -100,7 +100,8 @@ void SetupTrain(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(0.01, 0.9));
   cmd->add_flag("--no-validation", args->no_validation,
                 "Train without held-out samples (the training loss decides; can memorise)");
-  cmd->add_option("--weight-decay", args->weight_decay, "Decoupled weight decay (AdamW)")
+  cmd->add_option("--weight-decay", args->weight_decay,
+                  "Fixed part of the decoupled weight decay (AdamW), added to 230 / training samples")
       ->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--dataset", args->dataset, "Also write the training set (.npz)");
   cmd->callback([args, &global] { RunTrain(*args, global); });
