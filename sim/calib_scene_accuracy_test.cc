@@ -50,6 +50,16 @@ CalibrateOptions TestOptions() {
   return options;
 }
 
+// The chained start only and one adjustment iteration: what the start gives, without the rest.
+CalibrateOptions OneIterationOptions() {
+  CalibrateOptions options = TestOptions();
+  options.consensus_rounds = 0;
+  options.bundle.max_iterations = 1;
+  options.bundle.outlier_rounds = 0;
+  options.bundle.compute_covariance = false;
+  return options;
+}
+
 int NumCorners(const CalibrationData& data) {
   int corners = 0;
   for (const CalibrationView& view : data.views) corners += static_cast<int>(view.detection.size());
@@ -95,11 +105,7 @@ TEST(CalibSceneAccuracy, DemoSceneWithEdgePosesConverges) {
 TEST(CalibSceneAccuracy, RefractiveInitialisationStartsNearTheSolution) {
   const Rig truth = LabRig();
   const Scene scene = DemoScene(truth, 0.0);
-  CalibrateOptions options = TestOptions();
-  options.consensus_rounds = 0;
-  options.bundle.max_iterations = 1;
-  options.bundle.outlier_rounds = 0;
-  options.bundle.compute_covariance = false;
+  CalibrateOptions options = OneIterationOptions();
   const double refractive = CalibrateRig(scene.observations.data, options).bundle.summary.initial_rms_px;
   options.glass_init_rounds = 0;
   const double pinhole = CalibrateRig(scene.observations.data, options).bundle.summary.initial_rms_px;
@@ -113,11 +119,7 @@ TEST(CalibSceneAccuracy, RefractiveInitialisationStartsNearTheSolution) {
 TEST(CalibSceneAccuracy, AdjustmentMovesBoardsLyingOnTheGlass) {
   const Rig truth = LabRig();
   const Scene scene = DemoScene(truth, 0.0);
-  CalibrateOptions options = TestOptions();
-  options.consensus_rounds = 0;
-  options.bundle.max_iterations = 1;
-  options.bundle.outlier_rounds = 0;
-  options.bundle.compute_covariance = false;
+  CalibrateOptions options = OneIterationOptions();
   BundleInput input = CalibrateRig(scene.observations.data, options).input;
   int on_glass = 0;
   for (size_t c = 0; c < truth.cameras.size(); ++c) input.cameras[c] = truth.cameras[c];

@@ -21,20 +21,32 @@ void SpecklePatternOptions::Check() const {
   check.InRange("fill", fill, 0.0, 0.999);
 }
 
-float ProjectorPattern::Sample(const Eigen::Vector2d& pixel) const {
+namespace {
+
+// Bilinear lookup in a width x height row-major grid of samples at the pixel centres; 0 outside
+// the pattern, clamped to the centres of the border pixels inside it (the pattern is constant
+// to the sensor edge). The values are read as float, so the float and 16-bit patterns share it.
+template <typename T>
+float SampleBilinear(const T* values, int width, int height, const Eigen::Vector2d& pixel) {
   const double x = pixel.x(), y = pixel.y();
   if (!(x >= -0.5 && y >= -0.5 && x <= width - 0.5 && y <= height - 0.5)) return 0.0f;
-  // Clamp to the centres of the border pixels (the pattern is constant to the sensor edge).
   const double cx = std::clamp(x, 0.0, width - 1.0), cy = std::clamp(y, 0.0, height - 1.0);
   const int x0 = std::min(static_cast<int>(cx), width - 2 < 0 ? 0 : width - 2);
   const int y0 = std::min(static_cast<int>(cy), height - 2 < 0 ? 0 : height - 2);
   const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
   const float fx = static_cast<float>(cx - x0), fy = static_cast<float>(cy - y0);
-  const float* row0 = values.data() + static_cast<size_t>(y0) * width;
-  const float* row1 = values.data() + static_cast<size_t>(y1) * width;
-  const float top = row0[x0] + fx * (row0[x1] - row0[x0]);
-  const float bottom = row1[x0] + fx * (row1[x1] - row1[x0]);
+  const T* row0 = values + static_cast<size_t>(y0) * width;
+  const T* row1 = values + static_cast<size_t>(y1) * width;
+  const float a = row0[x0], b = row0[x1], c = row1[x0], d = row1[x1];
+  const float top = a + fx * (b - a);
+  const float bottom = c + fx * (d - c);
   return top + fy * (bottom - top);
+}
+
+}  // namespace
+
+float ProjectorPattern::Sample(const Eigen::Vector2d& pixel) const {
+  return SampleBilinear(values.data(), width, height, pixel);
 }
 
 ProjectorPattern MakeSpecklePattern(const SpecklePatternOptions& options) {
@@ -113,20 +125,7 @@ Pattern16::Pattern16(const ProjectorPattern& pattern)
 }
 
 float Pattern16::Sample(const Eigen::Vector2d& pixel) const {
-  const double x = pixel.x(), y = pixel.y();
-  if (!(x >= -0.5 && y >= -0.5 && x <= width - 0.5 && y <= height - 0.5)) return 0.0f;
-  // As ProjectorPattern::Sample: clamped to the centres of the border pixels.
-  const double cx = std::clamp(x, 0.0, width - 1.0), cy = std::clamp(y, 0.0, height - 1.0);
-  const int x0 = std::min(static_cast<int>(cx), width - 2 < 0 ? 0 : width - 2);
-  const int y0 = std::min(static_cast<int>(cy), height - 2 < 0 ? 0 : height - 2);
-  const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
-  const float fx = static_cast<float>(cx - x0), fy = static_cast<float>(cy - y0);
-  const uint16_t* row0 = values.data() + static_cast<size_t>(y0) * width;
-  const uint16_t* row1 = values.data() + static_cast<size_t>(y1) * width;
-  const float a = row0[x0], b = row0[x1], c = row1[x0], d = row1[x1];
-  const float top = a + fx * (b - a);
-  const float bottom = c + fx * (d - c);
-  return (top + fy * (bottom - top)) * kScale;
+  return SampleBilinear(values.data(), width, height, pixel) * kScale;
 }
 
 namespace {
